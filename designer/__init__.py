@@ -1,0 +1,19 @@
+"""designer: design and verification of strap-on booster separation systems.
+
+The physics is Lochan, Adimurthy & Kumar, "Separation Dynamics of Strap-On
+Boosters"; the product contract is SPEC.md.
+
+>>> import designer
+>>> problem = designer.load_problem("problems/config-a-example1-case1.toml")
+>>> result = designer.simulate(problem)
+>>> result.summary["outcome"]
+'clear'
+"""
+
+from designer.errors import ProblemError, SolverError
+from designer.problem import Problem, load_problem, problem_from_dict
+from designer.simulate import SimulationResult, simulate
+
+__all__ = ["Problem", "ProblemError", "SimulationResult", "SolverError",
+           "load_problem", "problem_from_dict", "simulate"]
+__version__ = "0.1.0"

@@ -1,0 +1,138 @@
+"""Clearance histories over a trajectory, with minima and first contacts
+located in continuous time (not only at the output samples)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from designer.clearance import criterion
+
+TIME_TOL = 1e-7  # s, location accuracy of minima and contacts
+
+
+@dataclass
+class StraponClearance:
+    """One criterion's verdict for one strap-on.
+
+    Attributes
+    ----------
+    min_clearance : float
+        Minimum over the window [m].
+    min_time : float
+        When it occurs [s].
+    contact : dict or None
+        ``{"time", "criterion", "location"}`` of the first time the
+        clearance falls below the margin.
+    """
+
+    min_clearance: float
+    min_time: float
+    contact: dict | None
+
+
+@dataclass
+class CriterionHistory:
+    """One criterion over a trajectory.
+
+    Attributes
+    ----------
+    name : str
+    times : ndarray (K,)
+        Node times [s].
+    clearance : ndarray (K, N)
+        Clearance of every strap-on at the nodes [m].
+    aux : dict of ndarray (K, N)
+        The criterion's auxiliary outputs (e.g. ``theta3``, ``r``).
+    strapons : dict
+        Strap-on number -> :class:`StraponClearance` (separating strap-ons
+        and attached ones alike; only separating ones decide the outcome).
+    """
+
+    name: str
+    times: np.ndarray
+    clearance: np.ndarray
+    aux: dict
+    strapons: dict
+
+
+def evaluate(traj, name: str, margin: float) -> CriterionHistory:
+    """Evaluate criterion ``name`` over trajectory ``traj``."""
+    module = criterion(name)
+    fname = f"clearance_{name}"
+    f = traj.compiled.functions[fname]
+    t = traj.nodes()
+    outs = traj.evaluate(fname, t)
+    c = outs[0]
+    aux = {f.name_out(k): outs[k] for k in range(1, f.n_out())}
+
+    def at(s: float, j: int) -> float:
+        return float(traj.evaluate(fname, s)[0][0, j - 1])
+
+    def aux_at(s: float) -> dict:
+        vals = traj.evaluate(fname, s)
+        return {f.name_out(k): vals[k][0] for k in range(1, f.n_out())}
+
+    result = {}
+    for j in range(1, traj.model.n + 1):
+        series = c[:, j - 1]
+        tmin, cmin = _refined_minimum(t, series, lambda s: at(s, j))
+        contact = None
+        t_hit = _first_crossing(t, series, margin, lambda s: at(s, j))
+        if t_hit is not None:
+            contact = {"time": t_hit, "criterion": name,
+                       "location": module.location(aux_at(t_hit + TIME_TOL), j)}
+        result[j] = StraponClearance(cmin, tmin, contact)
+    return CriterionHistory(name, t, c, aux, result)
+
+
+def _bracket_min(t, series, i, fun):
+    lo = t[max(i - 1, 0)]
+    hi = t[min(i + 1, len(t) - 1)]
+    if hi - lo <= TIME_TOL:
+        return t[i], series[i]
+    res = minimize_scalar(fun, bounds=(lo, hi), method="bounded", options={"xatol": TIME_TOL})
+    if res.fun < series[i]:
+        return float(res.x), float(res.fun)
+    return t[i], float(series[i])
+
+
+def _local_minima(series):
+    n = len(series)
+    # strict on the left, so that a constant history has one minimum only
+    return [i for i in range(n)
+            if (i == 0 or series[i] < series[i - 1]) and (i == n - 1 or series[i] <= series[i + 1])]
+
+
+def _refined_minimum(t, series, fun):
+    """Minimum over the window: the best sampled local minima, refined
+    between their neighbouring nodes."""
+    cands = sorted(_local_minima(series), key=lambda i: series[i])[:3]
+    best = min((_bracket_min(t, series, i, fun) for i in cands), key=lambda r: r[1])
+    return float(best[0]), float(best[1])
+
+
+def _first_crossing(t, series, margin, fun):
+    """First time the clearance drops below ``margin`` [s], or None.
+
+    Looks at the first sampled node below the margin and also at every
+    earlier sampled local minimum (a dip between two nodes above the
+    margin), then locates the crossing by Brent's method.
+    """
+    g = lambda s: fun(s) - margin  # noqa: E731
+    below = np.nonzero(series < margin)[0]
+    first = below[0] if len(below) else len(series)
+    if first == 0:
+        return float(t[0])
+    for i in _local_minima(series[:first]):
+        if i == 0:
+            continue
+        tm, cm = _bracket_min(t, series, i, fun)
+        if cm < margin:
+            lo = t[i - 1]
+            return float(brentq(g, lo, tm, xtol=TIME_TOL))
+    if first < len(series):
+        return float(brentq(g, t[first - 1], t[first], xtol=TIME_TOL))
+    return None

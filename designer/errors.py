@@ -1,0 +1,33 @@
+"""Exceptions that the command line maps to exit codes (SPEC section 5)."""
+
+from __future__ import annotations
+
+
+class ProblemError(ValueError):
+    """An invalid problem file (exit code 2).
+
+    Parameters
+    ----------
+    path : str
+        Key path into the problem, e.g. ``strapons.inertia[1]``; empty for
+        the file as a whole.
+    message : str
+        What is wrong, in words an engineer can act on.
+    file : str, optional
+        The problem file the key came from.
+    """
+
+    def __init__(self, path: str, message: str, file: str | None = None):
+        self.path = path
+        self.message = message
+        self.file = file
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = f"{self.file}: " if self.file else ""
+        key = f"{self.path}: " if self.path else ""
+        return f"{where}{key}{self.message}"
+
+
+class SolverError(RuntimeError):
+    """A numerical method that did not succeed (exit code 1)."""

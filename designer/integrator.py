@@ -1,0 +1,119 @@
+"""Runge-Kutta transcriptions of the model's right-hand side, built
+symbolically from the one ``rhs`` function.
+
+* :func:`dop853_step` — one step of Dormand & Prince's 8(5,3) pair with its
+  7th-order dense output (Hairer, Nørsett & Wanner, *Solving ODEs I*,
+  II.10; the tableau is scipy's), for the adaptive single-case simulator;
+* :func:`rk4_advance` — fixed RK4 sub-steps, for batch evaluation.
+
+Both are CasADi functions of ``(x, t, h, p)``, with the hybrid mode fixed
+when they are built: multiplications by the mode's zeros and ones fold away,
+so each mode gets the lean right-hand side it needs.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import DOP853
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+
+
+def _combine(coefficients, stages):
+    out = 0
+    for c, k in zip(coefficients, stages):
+        if c != 0.0:
+            out = out + float(c) * k
+    return out
+
+
+def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853") -> ca.Function:
+    """``step(x, t, h, p) -> (x_new, err5, err3, F)`` of DOP853 in ``mode``.
+
+    ``err5`` and ``err3`` are the embedded 5th- and 3rd-order error
+    estimates (without the factor h), ``F`` (nx x 7) the dense-output
+    coefficients evaluated by :func:`dense_output`.
+    """
+    x = ca.SX.sym("x", rhs.size1_in(0))
+    t = ca.SX.sym("t")
+    h = ca.SX.sym("h")
+    p = ca.SX.sym("p", rhs.size1_in(2))
+    mode = ca.DM(mode)
+
+    def f(tt, yy):
+        return rhs(yy, tt, p, mode)
+
+    n = DOP853.n_stages
+    A, B, C = DOP853.A, DOP853.B, DOP853.C
+    K = [f(t, x)]
+    for s in range(1, n):
+        K.append(f(t + C[s] * h, x + h * _combine(A[s, :s], K[:s])))
+    x_new = x + h * _combine(B, K)
+    f_new = f(t + h, x_new)
+    K.append(f_new)
+    err5 = _combine(DOP853.E5, K)
+    err3 = _combine(DOP853.E3, K)
+    for a, c in zip(DOP853.A_EXTRA, DOP853.C_EXTRA):
+        s = len(K)
+        K.append(f(t + c * h, x + h * _combine(a[:s], K[:s])))
+    dy = x_new - x
+    F = [dy, h * K[0] - dy, 2 * dy - h * (f_new + K[0])]
+    F += [h * _combine(d, K) for d in DOP853.D]
+    return ca.Function(name, [x, t, h, p], [x_new, err5, err3, ca.horzcat(*F)],
+                       ["x", "t", "h", "p"], ["x_new", "err5", "err3", "F"])
+
+
+def error_norm(err5, err3, h, scale) -> float:
+    """DOP853's scaled error norm (Hairer's formula, as in scipy)."""
+    e5 = np.sum((err5 / scale) ** 2)
+    e3 = np.sum((err3 / scale) ** 2)
+    if e5 == 0 and e3 == 0:
+        return 0.0
+    return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * len(scale))
+
+
+def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:
+    """State inside a DOP853 step at normalised times ``s = (t - t0)/h``.
+
+    Parameters
+    ----------
+    y0 : ndarray (nx,)
+    F : ndarray (nx, 7)
+    s : float or ndarray (m,)
+
+    Returns
+    -------
+    ndarray (nx,) or (m, nx)
+    """
+    s = np.asarray(s, dtype=float)
+    scalar = s.ndim == 0
+    s = np.atleast_1d(s)[:, None]
+    y = np.zeros((len(s), len(y0)))
+    for i, f in enumerate(reversed(F.T)):
+        y += f
+        y *= s if i % 2 == 0 else (1 - s)
+    y += y0
+    return y[0] if scalar else y
+
+
+def rk4_advance(rhs: ca.Function, n_steps: int, name: str = "advance") -> ca.Function:
+    """``advance(x, t, dt, p, mode) -> x(t + dt)`` by ``n_steps`` RK4 steps
+    of size ``dt / n_steps`` (mode symbolic, for batch evaluation)."""
+    x = ca.SX.sym("x", rhs.size1_in(0))
+    t = ca.SX.sym("t")
+    dt = ca.SX.sym("dt")
+    p = ca.SX.sym("p", rhs.size1_in(2))
+    mode = ca.SX.sym("mode", rhs.size1_in(3))
+    h = dt / n_steps
+    xk, tk = x, t
+    for _ in range(n_steps):
+        k1 = rhs(xk, tk, p, mode)
+        k2 = rhs(xk + h / 2 * k1, tk + h / 2, p, mode)
+        k3 = rhs(xk + h / 2 * k2, tk + h / 2, p, mode)
+        k4 = rhs(xk + h * k3, tk + h, p, mode)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        tk = tk + h
+    return ca.Function(name, [x, t, dt, p, mode], [xk], ["x", "t", "dt", "p", "mode"], ["xf"])

@@ -1,0 +1,443 @@
+"""Equations of motion of a core and N strap-ons (paper Eqs. 1-5, 7-16).
+
+The model is written once, symbolically (CasADi SX), in terms of
+
+``x``     the state (below),
+``t``     time since separation initiation [s],
+``p``     the parameter vector (every number of the problem, by key path;
+          see :mod:`designer.model.parameters`),
+``mode``  0/1 flags of the hybrid system: which strap-ons are released,
+          which springs are in contact, which thrusters burn, whether a
+          finite black box pushes, which segment of the core's attitude
+          table is running.
+
+Within a mode the right-hand side is smooth; the simulator locates every
+switch exactly (time events from the schedule, state events from the spring
+deflections) and the collocation designer puts phase boundaries there.
+
+State (all in SI units):
+
+* core (body 0): ``x_c`` centre of mass in the C frame [m], ``v_c`` its
+  velocity in the C frame [m/s];
+* strap-on j = 1..N: ``x_j`` [m] and ``v_j`` [m/s] in the C frame,
+  ``q_j`` the quaternion of B_j relative to S_j, ``w_j`` body rates in B_j
+  [rad/s].
+
+Newton's law is integrated in the C frame, which is the paper's Eq. 1
+(written in body axes, with the ε v ω term) rotated into C. Eq. 2 (Euler)
+is integrated in body axes. A strap-on not yet released is not integrated:
+its state is the rigid motion with the core (:meth:`attached_state`), and
+the release jump sets its integrated state from it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from designer.model import forces, geometry
+from designer.model.parameters import numeric_leaves, problem_data
+from designer.model.rotations import (
+    angles_321,
+    quat_constant_rate,
+    quat_derivative,
+    quat_from_321,
+    quat_to_matrix,
+    rates_from_321,
+    rot_x,
+    skew,
+)
+
+CORE_STATES = 6
+STRAPON_STATES = 13
+DEG = math.pi / 180
+
+
+@dataclass(frozen=True)
+class Body:
+    """Kinematics of one body, symbolic.
+
+    Attributes
+    ----------
+    x : SX 3
+        Centre of mass in the C frame [m].
+    v : SX 3
+        Velocity relative to the C frame, in C axes [m/s].
+    R : SX 3x3
+        Body-to-C rotation ``R_CB``.
+    w : SX 3
+        Body rates in body axes [rad/s].
+    q : SX 4
+        Quaternion of the body relative to its S frame (C for the core).
+    """
+
+    x: ca.SX
+    v: ca.SX
+    R: ca.SX
+    w: ca.SX
+    q: ca.SX
+
+
+@dataclass(frozen=True)
+class ModeLayout:
+    """Positions of the hybrid-mode flags in the ``mode`` vector."""
+
+    n_strapons: int
+    n_springs: int
+    n_thrusters: int
+    n_table: int
+
+    @property
+    def size(self) -> int:
+        n = self.n_strapons
+        return n + n * self.n_springs + n * self.n_thrusters + n + self.n_table
+
+    def released(self, j: int) -> int:
+        return j - 1
+
+    def contact(self, j: int, spring: int) -> int:
+        return self.n_strapons + (j - 1) * self.n_springs + spring
+
+    def thruster(self, j: int, k: int) -> int:
+        return self.n_strapons * (1 + self.n_springs) + (j - 1) * self.n_thrusters + k
+
+    def black_box(self, j: int) -> int:
+        return self.n_strapons * (1 + self.n_springs + self.n_thrusters) + j - 1
+
+    def table_segment(self, k: int) -> int:
+        return self.n_strapons * (2 + self.n_springs + self.n_thrusters) + k
+
+
+class SeparationModel:
+    """The symbolic model of one problem's structure.
+
+    Structure (number of strap-ons, which separate, mechanism type, number
+    of springs and thrusters, force-law kinds and table sizes) is fixed by
+    the problem; every number is a parameter, so the compiled functions
+    serve any values (scenarios, sweeps, design variables).
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+
+    Attributes
+    ----------
+    paths : list of str
+        Key path of each entry of the parameter vector.
+    p_nominal : ndarray
+        The problem's own values of the parameter vector.
+    functions : dict of casadi.Function
+        ``rhs(x, t, p, mode) -> dx/dt``, ``effective(x, t, p, mode) -> x``
+        (attached strap-ons replaced by their rigid motion),
+        ``release_<j>(x, t, p, impulsive) -> x`` (release jump of strap-on j),
+        ``deflection(x, t, p, mode) -> δ`` (N*S spring deflections [m]),
+        ``spring_force(x, t, p, mode) -> S`` (N*S spring forces [N]),
+        ``outputs(x, t, p, mode) -> (N+1)x12`` rows of trajectory.csv,
+        ``disturbance(x, t, p, mode) -> [F; M]`` mechanism reaction on the
+        core in core body axes [N, N m] (Eqs. 14a, 14b).
+    """
+
+    def __init__(self, problem):
+        self.problem = problem
+        s = problem.strapons
+        m = problem.mechanism
+        self.n = s.count
+        self.separating = problem.separating
+        self.mechanism = m.type
+        self.springs = list(m.springs) if m.type == "springs" else []
+        self.thrusters = list(m.thrusters) if m.type == "thrusters" else []
+        table = problem.core.attitude_table
+        self.n_table = len(table.time) if table is not None else 0
+        self.modes = ModeLayout(self.n, len(self.springs), len(self.thrusters), self.n_table)
+        self.nx = CORE_STATES + STRAPON_STATES * self.n
+
+        values = numeric_leaves(problem_data(problem))
+        self.paths = list(values)
+        self.index = {path: i for i, path in enumerate(self.paths)}
+        self.p_nominal = np.array(list(values.values()), dtype=float)
+
+        self.p = ca.SX.sym("p", len(self.paths))
+        self.x = ca.SX.sym("x", self.nx)
+        self.t = ca.SX.sym("t")
+        self.mode = ca.SX.sym("mode", self.modes.size)
+        self.functions = self._build()
+
+    # ------------------------------------------------------------------
+    # parameters
+
+    def par(self, path: str) -> ca.SX:
+        """The parameter at ``path`` (symbolic)."""
+        return self.p[self.index[path]]
+
+    def vec(self, path: str, n: int = 3) -> ca.SX:
+        return ca.vertcat(*[self.par(f"{path}.{i}") for i in range(n)])
+
+    def value(self, p_values: np.ndarray, path: str) -> float:
+        """Numeric value of ``path`` in a parameter vector."""
+        return float(p_values[self.index[path]])
+
+    def parameter_vector(self, values: dict[str, float] | None = None) -> np.ndarray:
+        """The nominal parameter vector with some entries replaced.
+
+        Raises
+        ------
+        KeyError
+            A path that is not a numeric key of this problem.
+        """
+        p = self.p_nominal.copy()
+        for path, v in (values or {}).items():
+            if path not in self.index:
+                raise KeyError(path)
+            p[self.index[path]] = v
+        return p
+
+    # ------------------------------------------------------------------
+    # state slices
+
+    @staticmethod
+    def strapon_slice(j: int) -> slice:
+        start = CORE_STATES + STRAPON_STATES * (j - 1)
+        return slice(start, start + STRAPON_STATES)
+
+    def azimuth(self, j: int):
+        return geometry.strapon_azimuth(self.par("strapons.azimuth_deg") * DEG, self.n, j)
+
+    def initial_offset(self, j: int):
+        """Strap-on j's centre of mass relative to the core's at t = 0, C frame [m]."""
+        return geometry.strapon_initial_position(
+            self.par("strapons.radius"), self.par("strapons.height"), self.azimuth(j))
+
+    # ------------------------------------------------------------------
+    # core attitude (prescribed, Eq. 3)
+
+    def core_attitude(self, t, mode):
+        """Quaternion ``q_CB0`` and body rates [rad/s] of the core at ``t``."""
+        if self.n_table == 0:
+            w = self.vec("core.rates")
+            return quat_constant_rate(w, t), w
+        K = self.n_table
+        times = [self.par(f"core.attitude_table.time.{k}") for k in range(K)]
+        angles = [self.vec(f"core.attitude_table.angles_deg.{k}") * DEG for k in range(K)]
+        theta = mode[self.modes.table_segment(K - 1)] * angles[K - 1]
+        theta_dot = ca.SX.zeros(3)
+        for k in range(K - 1):
+            flag = mode[self.modes.table_segment(k)]
+            slope = (angles[k + 1] - angles[k]) / (times[k + 1] - times[k])
+            theta = theta + flag * (angles[k] + slope * (t - times[k]))
+            theta_dot = theta_dot + flag * slope
+        return quat_from_321(theta), rates_from_321(theta, theta_dot)
+
+    # ------------------------------------------------------------------
+    # kinematics
+
+    def attached_state(self, x, t, mode, j: int):
+        """State of strap-on j riding rigidly with the core (13-vector)."""
+        q0, w0 = self.core_attitude(t, mode)
+        R0 = quat_to_matrix(q0)
+        r0 = self.initial_offset(j)
+        R_CS = rot_x(self.azimuth(j))
+        pos = x[0:3] + ca.mtimes(R0, r0)
+        vel = x[3:6] + ca.mtimes(R0, ca.cross(w0, r0))
+        # q_SB = q_SC ⊗ q_CB0 ⊗ q_CS: conjugation rotates the vector part.
+        q = ca.vertcat(q0[0], ca.mtimes(R_CS.T, q0[1:4]))
+        w = ca.mtimes(R_CS.T, w0)
+        return ca.vertcat(pos, vel, q, w)
+
+    def effective_state(self, x, t, mode):
+        """``x`` with every unreleased strap-on replaced by its attached state."""
+        parts = [x[0:CORE_STATES]]
+        for j in range(1, self.n + 1):
+            rel = mode[self.modes.released(j)]
+            parts.append(rel * x[self.strapon_slice(j)] + (1 - rel) * self.attached_state(x, t, mode, j))
+        return ca.vertcat(*parts)
+
+    def bodies(self, xe, t, mode) -> list[Body]:
+        """Kinematics of the core and every strap-on from an effective state."""
+        q0, w0 = self.core_attitude(t, mode)
+        out = [Body(xe[0:3], xe[3:6], quat_to_matrix(q0), w0, q0)]
+        for j in range(1, self.n + 1):
+            s = xe[self.strapon_slice(j)]
+            q = s[6:10]
+            R = ca.mtimes(rot_x(self.azimuth(j)), quat_to_matrix(q))
+            out.append(Body(s[0:3], s[3:6], R, s[10:13], q))
+        return out
+
+    # ------------------------------------------------------------------
+    # mechanism
+
+    def _spring_law(self, k: int, deflection):
+        spring = self.springs[k]
+        base = f"mechanism.springs.{k}"
+        if spring.law == "linear":
+            return forces.spring_force_linear(deflection, self.par(f"{base}.stiffness"))
+        if spring.law == "polynomial":
+            n = len(spring.force_polynomial)
+            return forces.spring_force_polynomial(
+                deflection, [self.par(f"{base}.force_polynomial.{i}") for i in range(n)])
+        n = len(spring.force_table.deflection)
+        return forces.spring_force_table(
+            deflection,
+            [self.par(f"{base}.force_table.deflection.{i}") for i in range(n)],
+            [self.par(f"{base}.force_table.force.{i}") for i in range(n)])
+
+    def spring_geometry(self, bodies: list[Body], j: int, k: int):
+        """Deflection δ [m] and unit vector ν (core to strap-on, C frame) of
+        spring k of strap-on j (Eqs. 7-12)."""
+        base = f"mechanism.springs.{k}"
+        e = self.vec(f"{base}.core_point")
+        f = self.vec(f"{base}.strapon_point")
+        phi = self.azimuth(j)
+        core, sj = bodies[0], bodies[j]
+        alpha, beta = geometry.spring_attachments(sj.x, sj.R, core.x, core.R, phi, e, f)
+        alpha0, beta0 = geometry.spring_attachments(
+            self.initial_offset(j), rot_x(phi), ca.SX.zeros(3), ca.SX.eye(3), phi, e, f)
+        q = ca.norm_2(alpha - beta)
+        Q = ca.norm_2(alpha0 - beta0)
+        deflection = self.par(f"{base}.compression") - (q - Q)
+        return deflection, (alpha - beta) / q
+
+    def spring_forces(self, bodies, mode):
+        """Per (j, k): (δ, S, ν) with S the force [N] acting while in contact."""
+        out = {}
+        for j in range(1, self.n + 1):
+            for k in range(len(self.springs)):
+                deflection, nu = self.spring_geometry(bodies, j, k)
+                S = mode[self.modes.contact(j, k)] * mode[self.modes.released(j)] * \
+                    self._spring_law(k, deflection)
+                out[j, k] = (deflection, S, nu)
+        return out
+
+    def strapon_body_loads(self, bodies, j: int, mode):
+        """Force and moment on strap-on j from residual thrust, side thrusters
+        and a finite black box, in its body axes [N, N m] (Eqs. 4, 5, 15)."""
+        F = forces.thrust_vector(self.par("strapons.thrust.magnitude"),
+                                 self.par("strapons.thrust.cant_deg") * DEG,
+                                 self.par("strapons.thrust.cant_azimuth_deg") * DEG)
+        M = ca.cross(self.vec("strapons.thrust.point"), F)
+        for k in range(len(self.thrusters)):
+            base = f"mechanism.thrusters.{k}"
+            Fk = mode[self.modes.thruster(j, k)] * forces.thrust_vector(
+                self.par(f"{base}.thrust"), self.par(f"{base}.cant_deg") * DEG,
+                self.par(f"{base}.cant_azimuth_deg") * DEG)
+            F = F + Fk
+            M = M + ca.cross(self.vec(f"{base}.point"), Fk)
+        if self.mechanism == "black_box":
+            on = mode[self.modes.black_box(j)]
+            tau = ca.fmax(self.par("mechanism.duration"), 1e-12)
+            F = F + on * self.par("strapons.mass") * self.vec("mechanism.delta_velocity") / tau
+            M = M + on * self.vec("strapons.inertia") * self.vec("mechanism.delta_rate") / tau
+        return F, M
+
+    # ------------------------------------------------------------------
+    # equations of motion
+
+    def rhs(self, x, t, mode):
+        """dx/dt (Eqs. 1, 2, 16 with 3 for the core)."""
+        xe = self.effective_state(x, t, mode)
+        bodies = self.bodies(xe, t, mode)
+        springs = self.spring_forces(bodies, mode)
+        core = bodies[0]
+        F_core = ca.mtimes(core.R, ca.vertcat(self.par("core.thrust"), 0, 0))
+        parts = []
+        I = self.vec("strapons.inertia")
+        m = self.par("strapons.mass")
+        for j in range(1, self.n + 1):
+            b = bodies[j]
+            F_b, M_b = self.strapon_body_loads(bodies, j, mode)
+            F_c = ca.mtimes(b.R, F_b)
+            for k in range(len(self.springs)):
+                _, S, nu = springs[j, k]
+                F_c = F_c + S * nu
+                F_core = F_core - S * nu
+                f = self.vec(f"mechanism.springs.{k}.strapon_point")
+                M_b = M_b + ca.cross(f, ca.mtimes(b.R.T, S * nu))
+            w = b.w
+            w_dot = (M_b - ca.cross(w, I * w)) / I
+            rel = mode[self.modes.released(j)]
+            parts.append(rel * ca.vertcat(b.v, F_c / m, quat_derivative(b.q, w), w_dot))
+        core_dot = ca.vertcat(core.v, F_core / self.par("core.mass"))
+        return ca.vertcat(core_dot, *parts)
+
+    def release(self, x, t, mode, j: int, impulsive):
+        """State right after strap-on j is released at ``t``.
+
+        It starts from its rigid motion with the core; a black box then adds
+        Δx (S axes) to the position and Δθ to the 3-2-1 angles, and, when
+        ``impulsive`` is 1, Δv to the body-axis velocity and Δω to the rates
+        (Eq. 6, SPEC section 2).
+        """
+        s = self.attached_state(x, t, mode, j)
+        if self.mechanism != "black_box":
+            return self._replace_strapon(x, j, s)
+        R_CS = rot_x(self.azimuth(j))
+        pos = s[0:3] + ca.mtimes(R_CS, self.vec("mechanism.delta_position"))
+        R_old = ca.mtimes(R_CS, quat_to_matrix(s[6:10]))
+        v_body = ca.mtimes(R_old.T, s[3:6])
+        theta = angles_321(quat_to_matrix(s[6:10])) + self.vec("mechanism.delta_angle_deg") * DEG
+        q = quat_from_321(theta)
+        R_new = ca.mtimes(R_CS, quat_to_matrix(q))
+        v = ca.mtimes(R_new, v_body + impulsive * self.vec("mechanism.delta_velocity"))
+        w = s[10:13] + impulsive * self.vec("mechanism.delta_rate")
+        return self._replace_strapon(x, j, ca.vertcat(pos, v, q, w))
+
+    def _replace_strapon(self, x, j, s):
+        sl = self.strapon_slice(j)
+        return ca.vertcat(x[0:sl.start], s, x[sl.stop:])
+
+    def outputs(self, xe, t, mode):
+        """Rows of trajectory.csv for bodies 0..N: position [m] (C frame),
+        3-2-1 angles [rad] (B rel. S, or C for the core), velocity relative
+        to C in body axes [m/s], body rates [rad/s]."""
+        rows = []
+        for b in self.bodies(xe, t, mode):
+            R_rel = quat_to_matrix(b.q)
+            rows.append(ca.horzcat(b.x.T, angles_321(R_rel).T, ca.mtimes(b.R.T, b.v).T, b.w.T))
+        return ca.vertcat(*rows)
+
+    def disturbance(self, xe, t, mode):
+        """Mechanism reaction on the core in core body axes: force [N]
+        (Eq. 14a) and moment about its centre of mass [N m] (Eq. 14b)."""
+        bodies = self.bodies(xe, t, mode)
+        R0 = bodies[0].R
+        F = ca.SX.zeros(3)
+        M = ca.SX.zeros(3)
+        for (j, k), (_, S, nu) in self.spring_forces(bodies, mode).items():
+            e_j = ca.mtimes(rot_x(self.azimuth(j)), self.vec(f"mechanism.springs.{k}.core_point"))
+            Fk = -S * ca.mtimes(R0.T, nu)
+            F = F + Fk
+            M = M + ca.cross(e_j, Fk)
+        return ca.vertcat(F, M)
+
+    # ------------------------------------------------------------------
+
+    def _build(self) -> dict[str, ca.Function]:
+        x, t, p, mode = self.x, self.t, self.p, self.mode
+        xe = self.effective_state(x, t, mode)
+        bodies = self.bodies(xe, t, mode)
+        springs = self.spring_forces(bodies, mode)
+        deflection = ca.vertcat(*[springs[key][0] for key in sorted(springs)]) if springs else ca.SX.zeros(0)
+        force = ca.vertcat(*[springs[key][1] for key in sorted(springs)]) if springs else ca.SX.zeros(0)
+        impulsive = ca.SX.sym("impulsive")
+        fns = {
+            "rhs": ca.Function("rhs", [x, t, p, mode], [self.rhs(x, t, mode)]),
+            "effective": ca.Function("effective", [x, t, p, mode], [xe]),
+            "deflection": ca.Function("deflection", [x, t, p, mode], [deflection]),
+            "spring_force": ca.Function("spring_force", [x, t, p, mode], [force]),
+            "outputs": ca.Function("outputs", [x, t, p, mode], [self.outputs(xe, t, mode)]),
+            "disturbance": ca.Function("disturbance", [x, t, p, mode], [self.disturbance(xe, t, mode)]),
+        }
+        for j in self.separating:
+            fns[f"release_{j}"] = ca.Function(
+                f"release_{j}", [x, t, p, mode, impulsive], [self.release(x, t, mode, j, impulsive)])
+        return fns
+
+    def initial_state(self) -> np.ndarray:
+        """State at t = 0 before any release: the core at the origin at rest
+        relative to C; strap-on entries are filled at release."""
+        x = np.zeros(self.nx)
+        for j in range(1, self.n + 1):
+            x[self.strapon_slice(j).start + 6] = 1.0  # identity quaternion
+        return x

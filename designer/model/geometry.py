@@ -1,0 +1,65 @@
+"""Geometry of the vehicle at t = 0 (SPEC section 2), written once.
+
+The functions take numbers or CasADi symbols; the model uses them with
+symbolic parameters, validation with the problem's numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from designer.model.rotations import rot_x
+
+
+def _vec(v):
+    return ca.DM(list(v)) if isinstance(v, (list, tuple)) else v
+
+
+def strapon_azimuth(azimuth_1, count: int, number: int):
+    """Azimuth φ_j [rad] of strap-on ``number`` (1-based) in a ring of
+    ``count``, from φ_1 = ``azimuth_1`` [rad], equally spaced toward X_C3."""
+    return azimuth_1 + (number - 1) * 2 * math.pi / count
+
+
+def strapon_initial_position(radius, height, azimuth):
+    """Strap-on centre of mass at t = 0 in the C frame [m]."""
+    return ca.vertcat(height, radius * ca.cos(azimuth), radius * ca.sin(azimuth))
+
+
+def spring_attachments(x_strapon, R_CB_strapon, x_core, R_CB_core, azimuth, core_point, strapon_point):
+    """Spring end points in the C frame (paper Eqs. 7-8).
+
+    Parameters
+    ----------
+    x_strapon, x_core : 3-vectors
+        Centres of mass in the C frame [m].
+    R_CB_strapon, R_CB_core : 3x3
+        Body-to-C rotations.
+    azimuth : scalar
+        Strap-on azimuth φ_j [rad]; ``core_point`` is given for a strap-on at
+        azimuth 0 and turns with φ_j about X_C1.
+    core_point, strapon_point : 3-vectors
+        e_p (core body frame) and f_p (strap-on body frame) [m].
+
+    Returns
+    -------
+    alpha, beta : 3-vectors
+        Strap-on end α_p and core end β_p in the C frame [m].
+    """
+    alpha = x_strapon + ca.mtimes(R_CB_strapon, _vec(strapon_point))
+    beta = x_core + ca.mtimes(R_CB_core, ca.mtimes(rot_x(azimuth), _vec(core_point)))
+    return alpha, beta
+
+
+def spring_initial_length(problem, spring) -> float:
+    """Distance Q [m] between a spring's attachment points at t = 0
+    (identical on every strap-on of the ring)."""
+    s = problem.strapons
+    phi = math.radians(s.azimuth_deg)
+    x0 = strapon_initial_position(s.radius, s.height, phi)
+    alpha, beta = spring_attachments(x0, rot_x(phi), ca.DM.zeros(3), ca.DM.eye(3), phi,
+                                     list(spring.core_point), list(spring.strapon_point))
+    return float(np.linalg.norm(np.array(alpha - beta, dtype=float)))

@@ -1,0 +1,366 @@
+"""Forward simulation of the hybrid separation model with located events.
+
+The window is cut at every *time event* (releases, thruster ignition and
+cut-off, the end of a finite black box, attitude-table nodes); each piece
+is integrated by adaptive DOP853 steps of the compiled model
+(:func:`designer.integrator.dop853_step`, one specialised step per mode).
+*State events* (a spring leaving or regaining contact: δ crossing 0) are
+located by Brent's method on the step's dense output, and the integration
+restarts there in the new mode: no switch is ever smeared over a step.
+Output samples come from the dense output, not from step boundaries.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from designer.errors import SolverError
+from designer.integrator import (MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output,
+                                 dop853_step, error_norm, rk4_advance)
+from designer.model.dynamics import SeparationModel
+
+RTOL = 1e-10  # relative and absolute (SI units) local error tolerance
+EVENT_TIME_TOL = 1e-12  # s, event location accuracy
+_MERGE = 1e-12  # s, grid times closer than this are one
+
+
+@dataclass
+class CompiledModel:
+    """A model with its numeric functions, shared by every problem of the
+    same structure (see :func:`compiled_model`)."""
+
+    model: SeparationModel
+    functions: dict
+    _steps: dict = field(default_factory=dict)
+
+    def step(self, mode: np.ndarray) -> ca.Function:
+        """The DOP853 step specialised to ``mode`` (built once per mode)."""
+        key = tuple(mode.astype(int))
+        if key not in self._steps:
+            self._steps[key] = dop853_step(self.functions["rhs"], mode)
+        return self._steps[key]
+
+
+def _structure_key(problem, model_paths) -> tuple:
+    m = problem.mechanism
+    laws = tuple(s.law for s in m.springs) if m.type == "springs" else ()
+    return (tuple(model_paths), problem.separating, m.type, laws,
+            tuple(problem.clearance.criteria))
+
+
+_CACHE: dict[tuple, CompiledModel] = {}
+
+
+def compiled_model(problem) -> CompiledModel:
+    """The compiled model for ``problem``'s structure (built once, cached)."""
+    from designer.model.parameters import numeric_leaves, problem_data
+
+    key = _structure_key(problem, numeric_leaves(problem_data(problem)))
+    if key not in _CACHE:
+        from designer import clearance
+
+        model = SeparationModel(problem)
+        functions = dict(model.functions)
+        for name in problem.clearance.criteria:
+            functions[f"clearance_{name}"] = clearance.criterion(name).build(model)
+        _CACHE[key] = CompiledModel(model, functions)
+    cm = _CACHE[key]
+    if cm.model.problem is not problem:
+        # Same structure, other numbers: the functions take p as input.
+        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm._steps)
+    return cm
+
+
+def _rebind(model: SeparationModel, problem) -> SeparationModel:
+    from designer.model.parameters import numeric_leaves, problem_data
+
+    clone = object.__new__(SeparationModel)
+    clone.__dict__.update(model.__dict__)
+    clone.problem = problem
+    clone.p_nominal = np.array(list(numeric_leaves(problem_data(problem)).values()), dtype=float)
+    return clone
+
+
+# --------------------------------------------------------------------------
+# Schedule
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Known switching times of one simulation, from the parameter values."""
+
+    end: float
+    samples: np.ndarray
+    release: dict  # strap-on number -> release time [s]
+    burns: list  # (j, k, start, stop) [s]
+    black_box: dict  # j -> (start, stop) [s] of a finite black box
+    table_times: list  # core attitude table times [s]
+    impulsive: bool
+
+    def breakpoints(self) -> list[float]:
+        pts = list(self.release.values())
+        for _, _, a, b in self.burns:
+            pts += [a, b]
+        for a, b in self.black_box.values():
+            pts += [a, b]
+        pts += self.table_times
+        return [t for t in pts if 0 <= t <= self.end]
+
+
+def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
+    """The time events of a run with parameter vector ``p``."""
+    v = lambda path: model.value(p, path)  # noqa: E731
+    release = {j: v("strapons.release_time") for j in model.separating}
+    duration = v("problem.duration")
+    end = max(release.values()) + duration if release else duration
+    step = v("problem.output_step")
+    n = int(math.floor(end / step + 1e-9))
+    samples = np.arange(n + 1) * step
+    if end - samples[-1] > 1e-9:
+        samples = np.append(samples, end)
+    burns = []
+    for j in model.separating:
+        for k in range(len(model.thrusters)):
+            a = release[j] + v(f"mechanism.thrusters.{k}.burn.0")
+            b = release[j] + v(f"mechanism.thrusters.{k}.burn.1")
+            burns.append((j, k, a, b))
+    black_box = {}
+    impulsive = True
+    if model.mechanism == "black_box":
+        tau = v("mechanism.duration")
+        impulsive = tau == 0
+        if not impulsive:
+            black_box = {j: (release[j], release[j] + tau) for j in model.separating}
+    table = [v(f"core.attitude_table.time.{k}") for k in range(model.n_table)]
+    return Schedule(end, samples, release, burns, black_box, table, impulsive)
+
+
+def time_modes(model: SeparationModel, sched: Schedule, t_mid: float, mode: np.ndarray) -> np.ndarray:
+    """``mode`` with the time-driven flags set for an interval containing ``t_mid``."""
+    L = model.modes
+    mode = mode.copy()
+    for j in range(1, model.n + 1):
+        mode[L.released(j)] = 1.0 if j in sched.release and t_mid > sched.release[j] else 0.0
+    for j, k, a, b in sched.burns:
+        mode[L.thruster(j, k)] = 1.0 if a <= t_mid < b else 0.0
+    for j, (a, b) in sched.black_box.items():
+        mode[L.black_box(j)] = 1.0 if a <= t_mid < b else 0.0
+    if model.n_table:
+        seg = bisect.bisect_right(sched.table_times, t_mid) - 1
+        for k in range(model.n_table):
+            mode[L.table_segment(k)] = 1.0 if k == min(seg, model.n_table - 1) else 0.0
+    return mode
+
+
+# --------------------------------------------------------------------------
+# Trajectory
+
+
+@dataclass
+class Trajectory:
+    """The numeric solution: every accepted DOP853 step with its dense
+    output and mode, and the means to evaluate any model function at any
+    time of the window.
+
+    Attributes
+    ----------
+    t0, t1 : ndarray (S,)
+        Start and end of each step [s] (a step cut by an event ends there).
+    h : ndarray (S,)
+        Length the step was computed with [s] (its dense output's scale).
+    y0 : ndarray (S, nx)
+        State at each step's start (after any jump at that time).
+    F : ndarray (S, nx, 7)
+        Dense-output coefficients.
+    mode : ndarray (S, nm)
+        Mode during each step.
+    samples : ndarray (K,)
+        Output sample times [s].
+    events : list of dict
+        Located state events ({"time", "strapon", "spring", "kind"}).
+    breakpoints : ndarray
+        Times of the time events [s].
+    """
+
+    compiled: CompiledModel
+    p: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    h: np.ndarray
+    y0: np.ndarray
+    F: np.ndarray
+    mode: np.ndarray
+    samples: np.ndarray
+    events: list
+    breakpoints: np.ndarray
+
+    @property
+    def model(self) -> SeparationModel:
+        return self.compiled.model
+
+    @property
+    def end(self) -> float:
+        return float(self.t1[-1])
+
+    def _step_index(self, t: np.ndarray) -> np.ndarray:
+        i = np.searchsorted(self.t0, t, side="right") - 1
+        return np.clip(i, 0, len(self.t0) - 1)
+
+    def states(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """States (m, nx) and modes (m, nm) at times ``t`` [s]; at a switch
+        time the values after it (right-continuous)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        idx = self._step_index(t)
+        x = np.empty((len(t), self.y0.shape[1]))
+        for i in np.unique(idx):
+            sel = idx == i
+            x[sel] = dense_output(self.y0[i], self.F[i], (t[sel] - self.t0[i]) / self.h[i])
+        return x, self.mode[idx]
+
+    def evaluate(self, name: str, t) -> list[np.ndarray]:
+        """Model function ``name`` (inputs x, t, p, mode) at times ``t``;
+        one array per output, stacked along a new first axis."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        x, mode = self.states(t)
+        f = self.compiled.functions[name]
+        K = len(t)
+        fm = f.map(K) if K > 1 else f
+        out = fm(x.T, t[None, :], np.tile(self.p[:, None], (1, K)), mode.T)
+        outs = out if isinstance(out, (tuple, list)) else [out]
+        shaped = []
+        for k, o in enumerate(outs):
+            a = np.asarray(o)
+            r, c = f.size_out(k)
+            shaped.append(a.reshape(r, K, c, order="F").transpose(1, 0, 2) if c > 1
+                          else a.reshape(r, K, order="F").T)
+        return shaped
+
+    def nodes(self) -> np.ndarray:
+        """Samples, time events and state events, sorted [s]: the times at
+        which histories are tabulated."""
+        ev = [e["time"] for e in self.events]
+        t = np.concatenate([self.samples, self.breakpoints, ev])
+        return np.unique(t[(t >= 0) & (t <= self.end)])
+
+
+def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Trajectory:
+    """Integrate one run of the hybrid model.
+
+    Parameters
+    ----------
+    compiled : CompiledModel
+    p : ndarray
+        Parameter vector (see :class:`designer.model.dynamics.SeparationModel`).
+    rtol : float
+        Relative and absolute local error tolerance of DOP853 (SI units).
+
+    Raises
+    ------
+    SolverError
+        The step size collapsed (a stiff or singular configuration).
+    """
+    model = compiled.model
+    fns = compiled.functions
+    sched = schedule(model, p)
+    deflection = fns["deflection"]
+    L = model.modes
+    grid = sorted(set(np.round([0.0, *sched.breakpoints(), sched.end], 12)))
+    grid = [t for t in grid if t <= sched.end + _MERGE]
+
+    x = model.initial_state()
+    mode = np.zeros(L.size)
+    steps: list[tuple] = []
+    events: list[dict] = []
+    released: set[int] = set()
+    h_try = min(0.05, sched.end)
+
+    for g, t in enumerate(grid[:-1]):
+        for j, tr in sched.release.items():
+            if j not in released and abs(tr - t) <= _MERGE:
+                x = np.asarray(fns[f"release_{j}"](x, t, p, mode, float(sched.impulsive))).ravel()
+                released.add(j)
+                mode[L.released(j)] = 1.0
+                delta = np.asarray(deflection(x, t, p, mode)).ravel()
+                for k in range(len(model.springs)):
+                    i = (j - 1) * len(model.springs) + k
+                    mode[L.contact(j, k)] = 1.0 if delta[i] > 0 else 0.0
+        t_next = grid[g + 1]
+        mode = time_modes(model, sched, 0.5 * (t + t_next), mode)
+        while t < t_next - _MERGE:
+            step = compiled.step(mode)
+            h = min(h_try, t_next - t)
+            to_end = h == t_next - t
+            while True:
+                x_new, err5, err3, F = (np.asarray(o) for o in step(x, t, h, p))
+                x_new = x_new.ravel()
+                scale = rtol + np.maximum(np.abs(x), np.abs(x_new)) * rtol
+                en = error_norm(err5.ravel(), err3.ravel(), h, scale)
+                if en < 1:
+                    factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
+                    break
+                h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
+                if h < 1e-12:
+                    raise SolverError(f"integration step collapsed at t = {t:.6g} s")
+            event = _first_spring_event(model, deflection, x, t, h, F, x_new, p, mode)
+            if event is None:
+                steps.append((t, t + h, h, x, F, mode.copy()))
+                x, t = x_new, (t_next if to_end else t + h)
+                if not to_end:  # a step cut short by the grid says nothing of h
+                    h_try = h * factor
+                continue
+            t_ev, x_ev, toggles = event
+            steps.append((t, t_ev, h, x, F, mode.copy()))
+            for j, k in toggles:
+                idx = L.contact(j, k)
+                mode[idx] = 1.0 - mode[idx]
+                events.append({"time": float(t_ev), "strapon": j, "spring": k,
+                               "kind": "contact" if mode[idx] else "separation"})
+            x, t = x_ev, t_ev
+    t0, t1, hh, y0, FF, modes = (np.array(a) for a in zip(*steps))
+    return Trajectory(compiled, p, t0, t1, hh, y0, FF, modes, sched.samples, events,
+                      np.array(sorted(sched.breakpoints())))
+
+
+def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
+    """The earliest spring contact change within the step, located on its
+    dense output to ``EVENT_TIME_TOL``; None if there is none."""
+    if not model.springs:
+        return None
+    L = model.modes
+    d1 = np.asarray(deflection(x1, t0 + h, p, mode)).ravel()
+    ns = len(model.springs)
+    crossing = []
+    for j in model.separating:
+        if not mode[L.released(j)]:
+            continue
+        for k in range(ns):
+            i = (j - 1) * ns + k
+            on = mode[L.contact(j, k)] > 0
+            if (on and d1[i] <= 0) or (not on and d1[i] > 0):
+                crossing.append((j, k, i))
+    if not crossing:
+        return None
+
+    def g(tau, i):
+        y = dense_output(x0, F, tau / h)
+        return float(np.asarray(deflection(y, t0 + tau, p, mode))[i, 0])
+
+    best = None
+    for j, k, i in crossing:
+        if (g(0.0, i) > 0) == (d1[i] > 0):
+            continue  # already on the new side at the step's start
+        tau = brentq(g, 0.0, h, args=(i,), xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
+        if best is None or tau < best[0] - 1e3 * EVENT_TIME_TOL:
+            best = (tau, [(j, k)])
+        elif abs(tau - best[0]) <= 1e3 * EVENT_TIME_TOL:
+            best[1].append((j, k))
+    if best is None:
+        return None
+    tau = best[0]
+    return t0 + tau, dense_output(x0, F, tau / h), best[1]
