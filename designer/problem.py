@@ -27,6 +27,7 @@ from pydantic import (
     ConfigDict,
     Field,
     PlainValidator,
+    PrivateAttr,
     ValidationError,
 )
 
@@ -37,9 +38,14 @@ from designer.errors import ProblemError
 
 
 def _reject_bool(value: Any) -> Any:
-    # TOML booleans would otherwise pass as 0/1 numbers.
+    # TOML booleans and quoted numbers would otherwise pass as numbers.
     if isinstance(value, bool):
-        raise ValueError("expected a number, got a boolean")
+        raise ValueError(f"expected a number, got a boolean ({str(value).lower()})")
+    if isinstance(value, str):
+        if value.strip().lower() in ("inf", "infinity", "nan", "-inf"):
+            raise ValueError(f"must be a finite number (got {value!r}); only the core's "
+                             "forward_length and aft_length may be \"inf\"")
+        raise ValueError(f"expected a number, got a string ({value!r})")
     return value
 
 
@@ -61,8 +67,8 @@ Real = Annotated[float, BeforeValidator(_reject_bool)]
 Positive = Annotated[float, BeforeValidator(_reject_bool), Field(gt=0)]
 NonNegative = Annotated[float, BeforeValidator(_reject_bool), Field(ge=0)]
 LengthOrInf = Annotated[float, PlainValidator(_length_or_inf)]
-Vec3 = tuple[Real, Real, Real]
-PositiveVec3 = tuple[Positive, Positive, Positive]
+Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
+PositiveVec3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
 
 
 class _Model(BaseModel):
@@ -103,7 +109,7 @@ class Core(_Model):
     forward_length: LengthOrInf = math.inf
     aft_length: LengthOrInf = math.inf
     thrust: Real = 0.0
-    rates: Vec3 = (0.0, 0.0, 0.0)
+    rates: Vec3 = [0.0, 0.0, 0.0]
     attitude_table: AttitudeTable | None = None
 
 
@@ -111,7 +117,7 @@ class StraponThrust(_Model):
     """``[strapons.thrust]``: constant residual (tail-off) thrust."""
 
     magnitude: NonNegative = 0.0
-    point: Vec3 = (0.0, 0.0, 0.0)
+    point: Vec3 = [0.0, 0.0, 0.0]
     cant_deg: Real = 0.0
     cant_azimuth_deg: Real = 0.0
 
@@ -175,10 +181,10 @@ class Mechanism(_Model):
 
     type: Literal["black_box", "springs", "thrusters"]
     duration: NonNegative = 0.0
-    delta_velocity: Vec3 = (0.0, 0.0, 0.0)
-    delta_rate: Vec3 = (0.0, 0.0, 0.0)
-    delta_angle_deg: Vec3 = (0.0, 0.0, 0.0)
-    delta_position: Vec3 = (0.0, 0.0, 0.0)
+    delta_velocity: Vec3 = [0.0, 0.0, 0.0]
+    delta_rate: Vec3 = [0.0, 0.0, 0.0]
+    delta_angle_deg: Vec3 = [0.0, 0.0, 0.0]
+    delta_position: Vec3 = [0.0, 0.0, 0.0]
     springs: list[Spring] = Field(default_factory=list)
     thrusters: list[Thruster] = Field(default_factory=list)
 
@@ -218,9 +224,14 @@ class Problem(_Model):
     strapons: Strapons
     mechanism: Mechanism
     clearance: Clearance = Clearance()
-    source: str = Field(default="<dict>", exclude=True)
+    _source: str = PrivateAttr(default="<dict>")
 
     # ------------------------------------------------------------------
+    @property
+    def source(self) -> str:
+        """The file the problem was read from (for messages)."""
+        return self._source
+
     @property
     def name(self) -> str:
         return self.problem.name
@@ -286,11 +297,11 @@ def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
     """
     if not isinstance(data, dict):
         raise ProblemError("", "a problem must be a table", source)
-    data = {k: v for k, v in data.items()}
     try:
-        problem = Problem.model_validate({**data, "source": source})
+        problem = Problem.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc, data, source) from None
+    problem._source = source
     _check_semantics(problem, data)
     return problem
 
@@ -306,17 +317,20 @@ def format_path(loc: tuple) -> str:
     return out
 
 
-def _clean_loc(loc: tuple) -> tuple:
-    # pydantic adds union branch names ("float", "literal['all']", ...) and
-    # validator function names to locations: keep only real keys/indices.
+def _clean_loc(loc: tuple, data: Any, keep_last: bool) -> tuple:
+    """The part of a pydantic location that names real keys and indices of
+    ``data`` (pydantic adds union-branch and validator tags to locations)."""
     out = []
-    for part in loc:
-        if isinstance(part, str) and (
-            "[" in part or part in ("float", "int", "str", "list", "tuple", "function-after", "function-before")
-            or part.startswith("function-") or part.startswith("literal")
-        ):
-            continue
-        out.append(part)
+    node = data
+    for n, part in enumerate(loc):
+        if isinstance(node, dict) and isinstance(part, str) and part in node:
+            out.append(part)
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            out.append(part)
+            node = node[part]
+        elif keep_last and n == len(loc) - 1:
+            out.append(part)
     return tuple(out)
 
 
@@ -350,14 +364,14 @@ def _first_error(exc: ValidationError, data: dict, source: str) -> ProblemError:
     order = {"extra_forbidden": 0, "missing": 1}
     errors.sort(key=lambda e: order.get(e["type"], 2))
     err = errors[0]
-    loc = _clean_loc(err["loc"])
-    path = format_path(loc)
     kind = err["type"]
+    loc = _clean_loc(err["loc"], data, keep_last=kind == "missing")
+    path = format_path(loc)
     if kind == "extra_forbidden":
         parent = _model_at(loc[:-1])
         message = f"unknown key '{loc[-1]}'"
         if parent is not None:
-            fields = [f for f in parent.model_fields if f != "source"]
+            fields = list(parent.model_fields)
             close = difflib.get_close_matches(str(loc[-1]), fields, n=1, cutoff=0.6)
             if close:
                 message += f" (did you mean '{close[0]}'?)"

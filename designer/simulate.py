@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from designer.clearance import history
+from designer.clearance import history, zone
 from designer.simulation import RTOL, Trajectory, compiled_model, integrate
 
 TRAJECTORY_COLUMNS = ["x1", "x2", "x3", "theta1", "theta2", "theta3",
@@ -36,6 +36,9 @@ class SimulationResult:
         Mechanism reaction on the core, body axes: force [N], moment [N m].
     summary : dict
         The document written as ``summary.json``.
+    zone_boundary : (ndarray, ndarray) or None
+        Tilts θ3 [rad] and the radial positions [m] of the zone boundary
+        (Eq. 18), for the zone figure.
     trajectory_solution : Trajectory
         The underlying solution (state at any time in the window).
     """
@@ -48,6 +51,7 @@ class SimulationResult:
     disturbance: np.ndarray
     summary: dict
     trajectory_solution: Trajectory
+    zone_boundary: tuple | None = None
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``summary.json``, ``trajectory.csv`` and the figures."""
@@ -160,7 +164,14 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
             "position_error_estimate_m": error,
         },
     }
-    return SimulationResult(problem, traj.samples, rows, clearances, nodes, dist, summary, traj)
+    boundary = None
+    if "zone" in clearances:
+        th = clearances["zone"].aux["theta3"]
+        span = max(np.max(np.abs(th)), np.radians(5.0)) * 1.2
+        grid = np.linspace(-span, span, 241)
+        boundary = (grid, np.array(zone.boundary(model, traj.p, grid)))
+    return SimulationResult(problem, traj.samples, rows, clearances, nodes, dist, summary, traj,
+                            boundary)
 
 
 def _final_state(traj: Trajectory, j: int) -> dict:

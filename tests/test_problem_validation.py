@@ -189,7 +189,7 @@ def test_black_box_defaults():
     data["mechanism"] = {"type": "black_box"}
     m = problem_from_dict(data).mechanism
     assert m.duration == 0.0
-    assert m.delta_velocity == m.delta_rate == m.delta_angle_deg == m.delta_position == (0.0, 0.0, 0.0)
+    assert m.delta_velocity == m.delta_rate == m.delta_angle_deg == m.delta_position == [0.0, 0.0, 0.0]
 
 
 @pytest.mark.parametrize("value", ["inf", "Infinity", math.inf])
@@ -232,7 +232,7 @@ def test_attitude_table_is_accepted():
     data = thrusters_problem()
     data["core"]["attitude_table"] = {"time": [0.0, 1.5], "angles_deg": [[0, 0, 0], [0.0, 0.0, 1.0]]}
     table = problem_from_dict(data).core.attitude_table
-    assert table.angles_deg[1] == (0.0, 0.0, 1.0)
+    assert table.angles_deg[1] == [0.0, 0.0, 1.0]
 
 
 # --------------------------------------------------------------------------
@@ -277,16 +277,12 @@ def test_misspelt_top_level_section():
     expect_error(data, "stapons", "unknown key", "did you mean 'strapons'")
 
 
-@pytest.mark.xfail(strict=True, reason="problem.py bug: a top-level 'source' key is silently "
-                   "overwritten by the file name instead of being rejected as unknown")
 def test_top_level_source_key_is_unknown():
     data = thrusters_problem()
     data["source"] = "elsewhere.toml"
     expect_error(data, "source", "unknown key")
 
 
-@pytest.mark.xfail(strict=True, reason="problem.py bug: _clean_loc drops key names such as "
-                   "'int', 'list', 'float' from error paths ('core: unknown key 'core'')")
 def test_unknown_key_named_like_a_type():
     data = thrusters_problem()
     data["core"]["int"] = 1
@@ -317,8 +313,6 @@ def test_string_where_a_number_is_expected():
     expect_error(data, "core.mass", "number", "heavy")
 
 
-@pytest.mark.xfail(strict=True, reason="problem.py bug: pydantic's lax mode turns the TOML "
-                   "string \"20000\" into the number 20000 (lengths with \"inf\" do reject it)")
 def test_quoted_number_is_a_string():
     data = thrusters_problem()
     data["core"]["mass"] = "20000"
@@ -488,8 +482,6 @@ def test_vector_too_long():
     expect_error(data, "strapons.thrust.point", "at most 3 items")
 
 
-@pytest.mark.xfail(strict=True, reason="problem.py bug: a 2-component vector is reported at "
-                   "'point[2]' as 'missing required key' instead of at 'point' as a wrong length")
 def test_vector_too_short():
     data = thrusters_problem()
     data["mechanism"]["thrusters"][0]["point"] = [1.5, 0.0]
@@ -508,7 +500,7 @@ def test_vector_too_short_is_rejected():
 def test_scalar_where_a_vector_is_expected():
     data = thrusters_problem()
     data["core"]["rates"] = 0.0
-    expect_error(data, "core.rates", "tuple")
+    expect_error(data, "core.rates", "list")
 
 
 # --------------------------------------------------------------------------

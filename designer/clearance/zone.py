@@ -20,21 +20,32 @@ import casadi as ca
 NAME = "zone"
 
 
-def radial_tilt(core, strapon):
-    """Radial distance r [m] and in-plane tilt θ3 [rad] of a strap-on.
+def radial_plane(core, strapon):
+    """A strap-on in its current radial plane through the core's axis.
 
     Parameters
     ----------
     core, strapon : designer.model.dynamics.Body
+
+    Returns
+    -------
+    r : SX
+        Distance of the strap-on's centre of mass from the core's axis [m].
+    h : SX
+        Its height above the core's centre of mass along that axis [m].
+    theta3 : SX
+        Tilt of its axis from the core's axis in that plane [rad],
+        positive nose outward.
     """
     axis = core.R[:, 0]
     d = strapon.x - core.x
-    d_perp = d - ca.dot(d, axis) * axis
+    h = ca.dot(d, axis)
+    d_perp = d - h * axis
     r = ca.norm_2(d_perp)
     e_r = d_perp / r
     s = strapon.R[:, 0]
     theta3 = ca.atan2(ca.dot(s, e_r), ca.dot(s, axis))
-    return r, theta3
+    return r, h, theta3
 
 
 def zone_profile(theta3, D, d, l_forward, l_aft):
@@ -50,29 +61,36 @@ def clearances(model, bodies):
 
     Returns
     -------
-    clearance, theta3, r : list of SX, one per strap-on 1..N
+    clearance, theta3, r, h : list of SX, one per strap-on 1..N
     """
     D = model.par("core.diameter")
     d = model.par("strapons.diameter")
     lf = model.par("strapons.forward_length")
     la = model.par("strapons.aft_length")
-    c_out, th_out, r_out = [], [], []
+    out = ([], [], [], [])
     for j in range(1, model.n + 1):
-        r, theta3 = radial_tilt(bodies[0], bodies[j])
-        c_out.append(r - zone_profile(theta3, D, d, lf, la))
-        th_out.append(theta3)
-        r_out.append(r)
-    return c_out, th_out, r_out
+        r, h, theta3 = radial_plane(bodies[0], bodies[j])
+        for lst, v in zip(out, (r - zone_profile(theta3, D, d, lf, la), theta3, r, h)):
+            lst.append(v)
+    return out
 
 
 def build(model) -> ca.Function:
-    """``zone(x, t, p, mode) -> (clearance[N], theta3[N], r[N])``."""
+    """``zone(x, t, p, mode) -> (clearance[N], theta3[N], r[N], h[N])``."""
     x, t, mode = model.x, model.t, model.mode
     bodies = model.bodies(model.effective_state(x, t, mode), t, mode)
-    c, th, r = clearances(model, bodies)
-    return ca.Function("zone", [x, t, model.p, mode],
-                       [ca.vertcat(*c), ca.vertcat(*th), ca.vertcat(*r)],
-                       ["x", "t", "p", "mode"], ["clearance", "theta3", "r"])
+    outs = [ca.vertcat(*v) for v in clearances(model, bodies)]
+    return ca.Function("zone", [x, t, model.p, mode], outs,
+                       ["x", "t", "p", "mode"], ["clearance", "theta3", "r", "h"])
+
+
+def boundary(model, p, theta3):
+    """The zone boundary r(θ3) [m] at tilts ``theta3`` [rad] (paper Fig. 2)."""
+    th = ca.SX.sym("theta3")
+    f = ca.Function("zone_boundary", [th, model.p], [zone_profile(
+        th, model.par("core.diameter"), model.par("strapons.diameter"),
+        model.par("strapons.forward_length"), model.par("strapons.aft_length"))])
+    return [float(f(v, p)) for v in theta3]
 
 
 def location(aux: dict, j: int) -> str:

@@ -45,7 +45,7 @@ def numeric_leaves(data: Any, prefix: str = "") -> dict[str, float]:
 
 def problem_data(problem) -> dict:
     """The problem as a plain dict (the TOML's shape, defaults filled in)."""
-    return problem.model_dump(mode="python", exclude={"source"}, exclude_none=True)
+    return problem.model_dump(mode="python", exclude_none=True)
 
 
 def get_path(data: Any, path: str) -> Any:

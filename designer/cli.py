@@ -1,0 +1,92 @@
+"""Command line: ``designer check | simulate`` (SPEC section 5).
+
+Only parses arguments and calls the public functions a notebook user
+would call. Exit codes: 0 ran (a collision is a result), 2 invalid problem
+file (nothing written), 1 anything else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from designer.errors import ProblemError
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="designer",
+        description="Design and verify strap-on booster separation systems.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    check = sub.add_parser("check", help="validate a problem file")
+    check.add_argument("file", type=Path)
+
+    sim = sub.add_parser("simulate", help="forward simulation and clearances")
+    sim.add_argument("file", type=Path)
+    sim.add_argument("--out", type=Path, default=None,
+                     help="output folder (default results/<problem name>/)")
+    sim.add_argument("--json", action="store_true", help="print summary.json to standard output")
+    sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+    return parser
+
+
+def _print_simulation(summary: dict, out: Path) -> None:
+    crit = summary["criteria"]
+    print(f"{summary['problem']}: {summary['outcome'].upper()} "
+          f"(criteria {', '.join(crit)}; margin {summary['margin']:g} m)")
+    print(f"  {'strap-on':>8}  " + "  ".join(f"{c + ' min (m) @ t (s)':>24}" for c in crit)
+          + "  contact")
+    for s in summary["strapons"]:
+        if not s["separating"]:
+            continue
+        cells = "  ".join(f"{s['min_clearance'][c]:>12.4f} @ {s['min_clearance_time'][c]:>8.4f}"
+                          for c in crit)
+        c = s["contact"]
+        contact = f"{c['location']} at {c['time']:.4f} s ({c['criterion']})" if c else "none"
+        print(f"  {s['number']:>8}  {cells:>24}  {contact}")
+    core = summary["core"]
+    print(f"  peak mechanism moment on the core: {core['peak_disturbance_moment_magnitude']:.4g} N m")
+    integ = summary["integration"]
+    if integ.get("position_error_estimate_m") is not None:
+        print(f"  integration: {integ['steps']} steps, position error <= "
+              f"{integ['position_error_estimate_m']:.2g} m")
+    print(f"  written to {out}/")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    import designer
+
+    try:
+        problem = designer.load_problem(args.file)
+        if args.command == "check":
+            print(f"{args.file}: valid ({problem.name}: {problem.strapons.count} strap-ons, "
+                  f"mechanism {problem.mechanism.type})")
+            return 0
+        if args.command == "simulate":
+            result = designer.simulate(problem)
+            out = args.out if args.out is not None else Path("results") / problem.name
+            result.save(out, figures=not args.no_figures)
+            if args.json:
+                from designer.output import to_json
+
+                sys.stdout.write(to_json(result.summary))
+            else:
+                _print_simulation(result.summary, out)
+            return 0
+    except ProblemError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 1
+    except Exception as exc:  # reported, not a traceback: exit 1 per SPEC
+        print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+"""Writing results: every file goes to a temporary name first and is then
+renamed, so a folder never holds a half-written result."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (temporary file, then rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def atomic_savefig(fig, path: Path) -> Path:
+    """Save a matplotlib figure atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def to_json(document: dict) -> str:
+    """JSON text of a result document (numpy scalars and arrays allowed)."""
+
+    def default(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, np.generic):
+            return o.item()
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    return json.dumps(document, indent=2, default=default) + "\n"
+
+
+def trajectory_csv(times: np.ndarray, trajectory: np.ndarray, columns: list[str]) -> str:
+    """``t,body,x1,...`` with one row per body per sample (SPEC section 5)."""
+    K, nb, _ = trajectory.shape
+    lines = [",".join(["t", "body", *columns])]
+    for k in range(K):
+        for b in range(nb):
+            vals = ",".join(f"{v:.12g}" for v in trajectory[k, b])
+            lines.append(f"{times[k]:.12g},{b},{vals}")
+    return "\n".join(lines) + "\n"
+
+
+def save_simulation(result, directory: Path, figures: bool = True) -> list[Path]:
+    """Write a simulation's ``summary.json``, ``trajectory.csv`` and figures."""
+    from designer.simulate import TRAJECTORY_COLUMNS
+
+    directory = Path(directory)
+    written = [
+        atomic_write_text(directory / "summary.json", to_json(result.summary)),
+        atomic_write_text(directory / "trajectory.csv",
+                          trajectory_csv(result.times, result.trajectory, TRAJECTORY_COLUMNS)),
+    ]
+    if figures:
+        from designer.plots import simulation_figures
+
+        written += simulation_figures(result, directory)
+    return written
