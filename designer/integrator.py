@@ -31,16 +31,19 @@ def _combine(coefficients, stages):
 
 
 def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853") -> ca.Function:
-    """``step(x, t, h, p) -> (x_new, err5, err3, F)`` of DOP853 in ``mode``.
+    """``step(x, t, h, p, tol) -> (x_new, error, F)`` of DOP853 in ``mode``.
 
-    ``err5`` and ``err3`` are the embedded 5th- and 3rd-order error
-    estimates (without the factor h), ``F`` (nx x 7) the dense-output
-    coefficients evaluated by :func:`dense_output`.
+    ``error`` is Hairer's scaled norm of the embedded 5th/3rd-order error
+    estimates with relative and absolute tolerance ``tol`` (accept the step
+    when it is below 1); ``F`` (7 x nx) holds the dense-output coefficients
+    evaluated by :func:`dense_output`.
     """
-    x = ca.SX.sym("x", rhs.size1_in(0))
+    nx = rhs.size1_in(0)
+    x = ca.SX.sym("x", nx)
     t = ca.SX.sym("t")
     h = ca.SX.sym("h")
     p = ca.SX.sym("p", rhs.size1_in(2))
+    tol = ca.SX.sym("tol")
     mode = ca.DM(mode)
 
     def f(tt, yy):
@@ -62,17 +65,13 @@ def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853") -> ca.
     dy = x_new - x
     F = [dy, h * K[0] - dy, 2 * dy - h * (f_new + K[0])]
     F += [h * _combine(d, K) for d in DOP853.D]
-    return ca.Function(name, [x, t, h, p], [x_new, err5, err3, ca.horzcat(*F)],
-                       ["x", "t", "h", "p"], ["x_new", "err5", "err3", "F"])
-
-
-def error_norm(err5, err3, h, scale) -> float:
-    """DOP853's scaled error norm (Hairer's formula, as in scipy)."""
-    e5 = np.sum((err5 / scale) ** 2)
-    e3 = np.sum((err3 / scale) ** 2)
-    if e5 == 0 and e3 == 0:
-        return 0.0
-    return abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * len(scale))
+    # Hairer's error norm, as in scipy's DOP853
+    scale = tol + ca.fmax(ca.fabs(x), ca.fabs(x_new)) * tol
+    e5 = ca.sumsqr(err5 / scale)
+    e3 = ca.sumsqr(err3 / scale)
+    error = ca.fabs(h) * e5 / ca.sqrt(ca.fmax((e5 + 0.01 * e3) * nx, 1e-300))
+    return ca.Function(name, [x, t, h, p, tol], [x_new, error, ca.vertcat(*[v.T for v in F])],
+                       ["x", "t", "h", "p", "tol"], ["x_new", "error", "F"], {"cse": True})
 
 
 def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:
@@ -81,7 +80,7 @@ def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:
     Parameters
     ----------
     y0 : ndarray (nx,)
-    F : ndarray (nx, 7)
+    F : ndarray (7, nx)
     s : float or ndarray (m,)
 
     Returns
@@ -92,7 +91,7 @@ def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:
     scalar = s.ndim == 0
     s = np.atleast_1d(s)[:, None]
     y = np.zeros((len(s), len(y0)))
-    for i, f in enumerate(reversed(F.T)):
+    for i, f in enumerate(reversed(F)):
         y += f
         y *= s if i % 2 == 0 else (1 - s)
     y += y0

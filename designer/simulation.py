@@ -20,9 +20,9 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
+from designer.compile import FastCall, native
 from designer.errors import SolverError
-from designer.integrator import (MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output,
-                                 dop853_step, error_norm, rk4_advance)
+from designer.integrator import MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output, dop853_step
 from designer.model.dynamics import SeparationModel
 
 RTOL = 1e-10  # relative and absolute (SI units) local error tolerance
@@ -38,13 +38,28 @@ class CompiledModel:
     model: SeparationModel
     functions: dict
     _steps: dict = field(default_factory=dict)
+    _maps: dict = field(default_factory=dict)
 
-    def step(self, mode: np.ndarray) -> ca.Function:
-        """The DOP853 step specialised to ``mode`` (built once per mode)."""
+    def step(self, mode: np.ndarray) -> FastCall:
+        """The DOP853 step specialised to ``mode``, compiled (once per mode)."""
         key = tuple(mode.astype(int))
         if key not in self._steps:
-            self._steps[key] = dop853_step(self.functions["rhs"], mode)
+            self._steps[key] = FastCall(native(dop853_step(self.functions["rhs"], mode)))
         return self._steps[key]
+
+    def fast(self, name: str) -> FastCall:
+        """Buffered caller of model function ``name`` (cached)."""
+        key = ("fast", name)
+        if key not in self._maps:
+            self._maps[key] = FastCall(self.functions[name])
+        return self._maps[key]
+
+    def mapped(self, name: str, n: int) -> ca.Function:
+        """Function ``name`` mapped over ``n`` columns (cached)."""
+        key = (name, n)
+        if key not in self._maps:
+            self._maps[key] = self.functions[name].map(n) if n > 1 else self.functions[name]
+        return self._maps[key]
 
 
 def _structure_key(problem, model_paths) -> tuple:
@@ -73,7 +88,7 @@ def compiled_model(problem) -> CompiledModel:
     cm = _CACHE[key]
     if cm.model.problem is not problem:
         # Same structure, other numbers: the functions take p as input.
-        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm._steps)
+        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm._steps, cm._maps)
     return cm
 
 
@@ -176,7 +191,7 @@ class Trajectory:
         Length the step was computed with [s] (its dense output's scale).
     y0 : ndarray (S, nx)
         State at each step's start (after any jump at that time).
-    F : ndarray (S, nx, 7)
+    F : ndarray (S, 7, nx)
         Dense-output coefficients.
     mode : ndarray (S, nm)
         Mode during each step.
@@ -217,10 +232,13 @@ class Trajectory:
         time the values after it (right-continuous)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         idx = self._step_index(t)
-        x = np.empty((len(t), self.y0.shape[1]))
-        for i in np.unique(idx):
-            sel = idx == i
-            x[sel] = dense_output(self.y0[i], self.F[i], (t[sel] - self.t0[i]) / self.h[i])
+        s = ((t - self.t0[idx]) / self.h[idx])[:, None]
+        F = self.F[idx]
+        x = np.zeros((len(t), self.y0.shape[1]))
+        for i in range(F.shape[1]):  # Horner-like scheme of the DOP853 interpolant
+            x += F[:, F.shape[1] - 1 - i]
+            x *= s if i % 2 == 0 else (1 - s)
+        x += self.y0[idx]
         return x, self.mode[idx]
 
     def evaluate(self, name: str, t) -> list[np.ndarray]:
@@ -230,7 +248,7 @@ class Trajectory:
         x, mode = self.states(t)
         f = self.compiled.functions[name]
         K = len(t)
-        fm = f.map(K) if K > 1 else f
+        fm = self.compiled.mapped(name, K)
         out = fm(x.T, t[None, :], np.tile(self.p[:, None], (1, K)), mode.T)
         outs = out if isinstance(out, (tuple, list)) else [out]
         shaped = []
@@ -266,12 +284,12 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
         The step size collapsed (a stiff or singular configuration).
     """
     model = compiled.model
-    fns = compiled.functions
     sched = schedule(model, p)
-    deflection = fns["deflection"]
+    deflection = compiled.fast("deflection")
     L = model.modes
     grid = sorted(set(np.round([0.0, *sched.breakpoints(), sched.end], 12)))
     grid = [t for t in grid if t <= sched.end + _MERGE]
+    nx = model.nx
 
     x = model.initial_state()
     mode = np.zeros(L.size)
@@ -283,10 +301,10 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
     for g, t in enumerate(grid[:-1]):
         for j, tr in sched.release.items():
             if j not in released and abs(tr - t) <= _MERGE:
-                x = np.asarray(fns[f"release_{j}"](x, t, p, mode, float(sched.impulsive))).ravel()
+                x = compiled.fast(f"release_{j}")(x, t, p, mode, float(sched.impulsive))[0].copy()
                 released.add(j)
                 mode[L.released(j)] = 1.0
-                delta = np.asarray(deflection(x, t, p, mode)).ravel()
+                delta = deflection(x, t, p, mode)[0]
                 for k in range(len(model.springs)):
                     i = (j - 1) * len(model.springs) + k
                     mode[L.contact(j, k)] = 1.0 if delta[i] > 0 else 0.0
@@ -297,12 +315,11 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
             h = min(h_try, t_next - t)
             to_end = h == t_next - t
             while True:
-                x_new, err5, err3, F = (np.asarray(o) for o in step(x, t, h, p))
-                x_new = x_new.ravel()
-                scale = rtol + np.maximum(np.abs(x), np.abs(x_new)) * rtol
-                en = error_norm(err5.ravel(), err3.ravel(), h, scale)
+                x_out, en_out, F_out = step(x, t, h, p, rtol)
+                en = float(en_out[0])
                 if en < 1:
                     factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
+                    x_new, F = x_out.copy(), F_out.reshape(nx, 7).T.copy()
                     break
                 h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
                 if h < 1e-12:
@@ -333,7 +350,7 @@ def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
     if not model.springs:
         return None
     L = model.modes
-    d1 = np.asarray(deflection(x1, t0 + h, p, mode)).ravel()
+    d1 = deflection(x1, t0 + h, p, mode)[0].copy()
     ns = len(model.springs)
     crossing = []
     for j in model.separating:
@@ -349,7 +366,7 @@ def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
 
     def g(tau, i):
         y = dense_output(x0, F, tau / h)
-        return float(np.asarray(deflection(y, t0 + tau, p, mode))[i, 0])
+        return float(deflection(y, t0 + tau, p, mode)[0][i])
 
     best = None
     for j, k, i in crossing:
