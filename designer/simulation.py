@@ -255,8 +255,8 @@ class Trajectory:
         for k, o in enumerate(outs):
             a = np.asarray(o)
             r, c = f.size_out(k)
-            shaped.append(a.reshape(r, K, c, order="F").transpose(1, 0, 2) if c > 1
-                          else a.reshape(r, K, order="F").T)
+            # the map lays the K results side by side: (r, K*c)
+            shaped.append(a.reshape(r, K, c).transpose(1, 0, 2) if c > 1 else a.reshape(r, K).T)
         return shaped
 
     def nodes(self) -> np.ndarray:

@@ -1,0 +1,49 @@
+"""Shared fixtures: bundled problems and variants of them as dicts."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+
+
+def problem_dict(name: str) -> dict:
+    """A bundled problem file as a dict."""
+    with open(PROBLEMS / f"{name}.toml", "rb") as fh:
+        return tomllib.load(fh)
+
+
+def variant(name: str, changes: dict) -> "designer.Problem":  # noqa: F821
+    """A bundled problem with some keys replaced (``{"strapons.count": 3}``;
+    ``None`` deletes a key)."""
+    from designer import problem_from_dict
+
+    data = copy.deepcopy(problem_dict(name))
+    for path, value in changes.items():
+        node = data
+        *parents, last = path.split(".")
+        for part in parents:
+            node = node[int(part)] if isinstance(node, list) else node.setdefault(part, {})
+        if value is None:
+            node.pop(last, None)
+        elif isinstance(node, list):
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return problem_from_dict(data, source=f"{name}.toml (variant)")
+
+
+@pytest.fixture(scope="session")
+def example1():
+    """Simulations of the three Example 1 cases, by case number."""
+    import designer
+
+    return {c: designer.simulate(designer.load_problem(PROBLEMS / f"config-a-example1-case{c}.toml"))
+            for c in (1, 2, 3)}

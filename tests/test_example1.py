@@ -1,0 +1,86 @@
+"""The paper's Example 1 (Table 1, SPEC section 6) and the simulate outputs."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+EXPECTED = {1: None, 2: "aft", 3: "nose"}
+
+
+@pytest.mark.parametrize("case", [1, 2, 3])
+def test_example1_outcomes(example1, case):
+    """Case 1 clear; case 2 the aft end strikes (θ3 > 0 builds up); case 3
+    the nose strikes (θ3 < 0) — the paper's verdicts, on both strap-ons
+    alike (the ring is symmetric)."""
+    s = example1[case].summary
+    assert s["outcome"] == ("clear" if case == 1 else "collision")
+    for entry in s["strapons"]:
+        contact = entry["contact"]
+        if EXPECTED[case] is None:
+            assert contact is None
+            assert entry["min_clearance"]["zone"] > 0
+        else:
+            assert contact["criterion"] == "zone"
+            assert contact["location"] == EXPECTED[case]
+    a, b = (e["min_clearance"]["zone"] for e in s["strapons"])
+    assert a == pytest.approx(b, abs=1e-9)
+
+
+@pytest.mark.parametrize("case", [2, 3])
+def test_contact_is_located_between_samples(example1, case):
+    """The contact time is the root of the clearance, not a sample: the
+    clearance there is zero to 1e-6 m, and it is above the margin 1 ms
+    before and below it 1 ms after (located to better than 1 ms)."""
+    r = example1[case]
+    contact = r.summary["strapons"][0]["contact"]
+    t = contact["time"]
+    traj = r.trajectory_solution
+    c = lambda s: float(traj.evaluate("clearance_zone", s)[0][0, 0])  # noqa: E731
+    assert abs(c(t)) < 1e-6
+    assert c(t - 1e-3) > 0 > c(t + 1e-3)
+    step = r.problem.problem.output_step
+    assert abs(t / step - round(t / step)) > 1e-3  # not on the sample grid
+
+
+def test_minimum_is_located_between_samples(example1):
+    """Case 1's minimum clearance is a true minimum in time: no sample and
+    no nearby time is lower."""
+    r = example1[1]
+    entry = r.summary["strapons"][0]
+    cmin, tmin = entry["min_clearance"]["zone"], entry["min_clearance_time"]["zone"]
+    hist = r.clearances["zone"]
+    assert hist.clearance[:, 0].min() >= cmin - 1e-12
+    traj = r.trajectory_solution
+    for dt in (-1e-3, 1e-3):
+        assert float(traj.evaluate("clearance_zone", tmin + dt)[0][0, 0]) >= cmin
+
+
+def test_simulate_command_writes_outputs(tmp_path):
+    """``designer simulate --json`` writes summary.json and trajectory.csv
+    per SPEC section 5 and prints the same document."""
+    out = tmp_path / "case2"
+    run = subprocess.run([sys.executable, "-m", "designer", "simulate",
+                          "problems/config-a-example1-case2.toml", "--out", str(out), "--json"],
+                         capture_output=True, text=True, check=True)
+    printed = json.loads(run.stdout)
+    summary = json.loads((out / "summary.json").read_text())
+    assert printed == summary
+    assert summary["problem"] == "config-a-example1-case2"
+    assert summary["outcome"] == "collision"
+    s1 = summary["strapons"][0]
+    assert set(s1) >= {"number", "separating", "min_clearance", "min_clearance_time", "contact"}
+    assert s1["contact"]["location"] == "aft"
+    assert len(summary["core"]["peak_disturbance_moment"]) == 3
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["t", "body", "x1", "x2", "x3", "theta1", "theta2", "theta3",
+                       "v1", "v2", "v3", "w1", "w2", "w3"]
+    assert len(rows) - 1 == 301 * 3  # 0..1.5 s every 5 ms, core + 2 strap-ons
+    for name in ("clearance.png", "zone.png", "snapshots.png"):
+        assert (out / name).stat().st_size > 10_000
+    assert not list(out.glob(".*tmp"))  # no temporary files left behind
