@@ -56,14 +56,42 @@ def find_tolerance(path, ref, t_eval):
 
 
 def run_designer(path, repeats):
-    """Time designer; return (first-call s, per-simulation s, times, positions) or raise."""
+    """Time designer. Returns (first-call s, per-trajectory s, per-simulate s,
+    times, positions).
+
+    The like-for-like figure is the trajectory: integration over the window
+    and the centre-of-mass positions at the samples, the baseline's work.
+    ``designer.simulate`` does more (a second run at 100x tighter tolerance
+    for its error bound, the clearance criteria with minima and contacts
+    located in time, the summary): timed and printed separately.
+    """
     t0 = time.perf_counter()
     import designer
+    from designer.simulate import sample_positions
+    from designer.simulation import RTOL, compiled_model, integrate
+
     problem = designer.load_problem(path)
     result = designer.simulate(problem)
     first = time.perf_counter() - t0
+    compiled = compiled_model(problem)
+    p = compiled.model.p_nominal
+
+    def trajectory(rtol=RTOL):
+        return sample_positions(integrate(compiled, p, rtol))
+
+    per_traj = median_time(trajectory, repeats)
     per_sim = median_time(lambda: designer.simulate(problem), repeats)
-    return first, per_sim, np.asarray(result.times), np.asarray(result.trajectory)[:, :, 0:3]
+    return first, per_traj, per_sim, np.asarray(result.times), trajectory(), trajectory
+
+
+def designer_equal_accuracy(trajectory, ref, repeats):
+    """Loosest designer tolerance in TOLERANCES within ACCURACY of ``ref``,
+    and its median time per trajectory."""
+    for tol in TOLERANCES:
+        err = np.abs(trajectory(tol) - ref).max()
+        if err <= ACCURACY:
+            return tol, err, median_time(lambda: trajectory(tol), repeats)
+    raise RuntimeError("no designer tolerance reaches the required accuracy")
 
 
 def main():
@@ -80,7 +108,7 @@ def main():
         designer_error = traceback.format_exc(limit=3)
 
     # Sample times: designer's if it ran, else 0, output_step, ..., duration.
-    t_eval = designer_out[2] if designer_out else None
+    t_eval = designer_out[3] if designer_out else None
     ref = simulate_baseline(path, REF_TOL, REF_TOL, t_eval)
     if t_eval is None:
         import tomllib
@@ -99,11 +127,14 @@ def main():
     print()
     rows = [("scipy baseline (DOP853)", "-", t_base, tol_err)]
     if designer_out:
-        first, per_sim, times, pos = designer_out
+        one_time, per_traj, per_sim, times, pos, trajectory = designer_out
         if pos.shape != ref.shape:
             raise SystemExit(f"designer trajectory shape {pos.shape} != reference {ref.shape}")
         d_err = np.abs(pos - ref).max()
-        rows.append(("designer.simulate", first, per_sim, d_err))
+        eq_tol, eq_err, eq_time = designer_equal_accuracy(trajectory, ref, 3 * args.repeats)
+        rows.append(("designer trajectory", one_time, per_traj, d_err))
+        rows.append((f"  same, rtol={eq_tol:.2g}", "-", eq_time, eq_err))
+        rows.append(("designer.simulate (full)", "-", per_sim, float("nan")))
     print(f"{'implementation':<26}{'first call [s]':>16}{'per sim [s]':>14}{'max pos err [m]':>17}{'speed-up':>10}")
     for name, first, per_sim, err in rows:
         first_s = first if isinstance(first, str) else f"{first:.4f}"
@@ -112,7 +143,12 @@ def main():
     if designer_out:
         ok = "OK" if d_err <= ACCURACY else "FAIL"
         print(f"designer accuracy vs reference: {d_err:.2e} m  [{ok}, limit {ACCURACY:g} m]")
-        print(f"ratio baseline_time / designer_time = {t_base / per_sim:.1f}x  (target >= 50x)")
+        print(f"ratio baseline_time / designer trajectory time, both at <= {ACCURACY:g} m: "
+              f"{t_base / eq_time:.1f}x  (target >= 50x)")
+        print(f"ratio at designer's default tolerance (error {d_err:.1e} m): {t_base / per_traj:.1f}x")
+        print(f"ratio baseline_time / full designer.simulate = {t_base / per_sim:.1f}x "
+              "(error bound run, clearances, summary included)")
+        print(f"one-time cost (import, model build, native compilation or cache load): {one_time:.2f} s")
     else:
         print("designer.simulate did not run; baseline numbers only. Error:")
         print(designer_error)

@@ -101,8 +101,15 @@ def position_difference(a: Trajectory, b: Trajectory) -> float:
 
 def sample_positions(traj: Trajectory) -> np.ndarray:
     """Centre-of-mass positions (K, N+1, 3) in the C frame at the samples [m]."""
-    return traj.evaluate("effective", traj.samples)[0].reshape(len(traj.samples), -1)[
-        :, _position_columns(traj.model)].reshape(len(traj.samples), -1, 3)
+    t = traj.samples
+    model = traj.model
+    cols = _position_columns(model)
+    x, mode = traj.states(t, cols)
+    attached = np.ones(len(t), dtype=bool) if len(model.separating) < model.n else \
+        np.any(mode[:, [model.modes.released(j) for j in model.separating]] < 0.5, axis=1)
+    if attached.any():  # strap-ons riding with the core: their rigid motion
+        x[attached] = traj.evaluate("effective", t[attached])[0][:, cols]
+    return x.reshape(len(t), -1, 3)
 
 
 def _position_columns(model) -> list[int]:

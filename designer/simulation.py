@@ -227,18 +227,21 @@ class Trajectory:
         i = np.searchsorted(self.t0, t, side="right") - 1
         return np.clip(i, 0, len(self.t0) - 1)
 
-    def states(self, t) -> tuple[np.ndarray, np.ndarray]:
+    def states(self, t, columns=None) -> tuple[np.ndarray, np.ndarray]:
         """States (m, nx) and modes (m, nm) at times ``t`` [s]; at a switch
-        time the values after it (right-continuous)."""
+        time the values after it (right-continuous). ``columns`` restricts
+        the state to some of its entries."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         idx = self._step_index(t)
         s = ((t - self.t0[idx]) / self.h[idx])[:, None]
-        F = self.F[idx]
-        x = np.zeros((len(t), self.y0.shape[1]))
+        cols = slice(None) if columns is None else columns
+        F = self.F[:, :, cols][idx]
+        x = np.zeros((len(t), F.shape[2]))
+        s1 = 1 - s
         for i in range(F.shape[1]):  # Horner-like scheme of the DOP853 interpolant
             x += F[:, F.shape[1] - 1 - i]
-            x *= s if i % 2 == 0 else (1 - s)
-        x += self.y0[idx]
+            x *= s if i % 2 == 0 else s1
+        x += self.y0[:, cols][idx]
         return x, self.mode[idx]
 
     def evaluate(self, name: str, t) -> list[np.ndarray]:
@@ -310,8 +313,8 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
                     mode[L.contact(j, k)] = 1.0 if delta[i] > 0 else 0.0
         t_next = grid[g + 1]
         mode = time_modes(model, sched, 0.5 * (t + t_next), mode)
+        step = compiled.step(mode)
         while t < t_next - _MERGE:
-            step = compiled.step(mode)
             h = min(h_try, t_next - t)
             to_end = h == t_next - t
             while True:
@@ -338,6 +341,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
                 mode[idx] = 1.0 - mode[idx]
                 events.append({"time": float(t_ev), "strapon": j, "spring": k,
                                "kind": "contact" if mode[idx] else "separation"})
+            step = compiled.step(mode)
             x, t = x_ev, t_ev
     t0, t1, hh, y0, FF, modes = (np.array(a) for a in zip(*steps))
     return Trajectory(compiled, p, t0, t1, hh, y0, FF, modes, sched.samples, events,
