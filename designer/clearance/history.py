@@ -58,22 +58,32 @@ class CriterionHistory:
     strapons: dict
 
 
-def evaluate(traj, name: str, margin: float) -> CriterionHistory:
-    """Evaluate criterion ``name`` over trajectory ``traj``."""
-    module = criterion(name)
+def symbolic_values(traj, name: str, times) -> tuple[np.ndarray, dict]:
+    """Clearances (K, N) [m] and auxiliary outputs of a criterion whose
+    ``build`` gives a CasADi function (compiled as ``clearance_<name>``)."""
     fname = f"clearance_{name}"
     f = traj.compiled.functions[fname]
+    outs = traj.evaluate(fname, times)
+    return outs[0], {f.name_out(k): outs[k] for k in range(1, f.n_out())}
+
+
+def evaluate(traj, name: str, margin: float) -> CriterionHistory:
+    """Evaluate criterion ``name`` over trajectory ``traj``.
+
+    A criterion module may define ``values(traj, times) -> (clearance,
+    aux)`` (numeric criteria, e.g. a collision library); otherwise its
+    symbolic function is evaluated.
+    """
+    module = criterion(name)
+    values = getattr(module, "values", None) or (lambda tr, ts: symbolic_values(tr, name, ts))
     t = traj.nodes()
-    outs = traj.evaluate(fname, t)
-    c = outs[0]
-    aux = {f.name_out(k): outs[k] for k in range(1, f.n_out())}
+    c, aux = values(traj, t)
 
     def at(s: float, j: int) -> float:
-        return float(traj.evaluate(fname, s)[0][0, j - 1])
+        return float(values(traj, np.array([s]))[0][0, j - 1])
 
     def aux_at(s: float) -> dict:
-        vals = traj.evaluate(fname, s)
-        return {f.name_out(k): vals[k][0] for k in range(1, f.n_out())}
+        return {k: v[0] for k, v in values(traj, np.array([s]))[1].items()}
 
     result = {}
     for j in range(1, traj.model.n + 1):

@@ -137,7 +137,9 @@ class SeparationModel:
         ``spring_force(x, t, p, mode) -> S`` (N*S spring forces [N]),
         ``outputs(x, t, p, mode) -> (N+1)x12`` rows of trajectory.csv,
         ``disturbance(x, t, p, mode) -> [F; M]`` mechanism reaction on the
-        core in core body axes [N, N m] (Eqs. 14a, 14b).
+        core in core body axes [N, N m] (Eqs. 14a, 14b),
+        ``poses(x, t, p, mode) -> (N+1)x12`` position and ``R_CB`` of every
+        body (for numeric geometry such as collision libraries).
     """
 
     def __init__(self, problem):
@@ -397,6 +399,11 @@ class SeparationModel:
             rows.append(ca.horzcat(b.x.T, angles_321(R_rel).T, ca.mtimes(b.R.T, b.v).T, b.w.T))
         return ca.vertcat(*rows)
 
+    def poses(self, xe, t, mode):
+        """Rows for bodies 0..N: centre of mass in C [m] and the body-to-C
+        rotation ``R_CB`` flattened column by column (12 columns)."""
+        return ca.vertcat(*[ca.horzcat(b.x.T, ca.vec(b.R).T) for b in self.bodies(xe, t, mode)])
+
     def disturbance(self, xe, t, mode):
         """Mechanism reaction on the core in core body axes: force [N]
         (Eq. 14a) and moment about its centre of mass [N m] (Eq. 14b)."""
@@ -428,6 +435,7 @@ class SeparationModel:
             "spring_force": ca.Function("spring_force", [x, t, p, mode], [force]),
             "outputs": ca.Function("outputs", [x, t, p, mode], [self.outputs(xe, t, mode)]),
             "disturbance": ca.Function("disturbance", [x, t, p, mode], [self.disturbance(xe, t, mode)]),
+            "poses": ca.Function("poses", [x, t, p, mode], [self.poses(xe, t, mode)]),
         }
         for j in self.separating:
             fns[f"release_{j}"] = ca.Function(
