@@ -140,8 +140,11 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
             sc = hist.strapons[j]
             entry["min_clearance"][name] = sc.min_clearance
             entry["min_clearance_time"][name] = sc.min_time
+            if sc.parts:
+                entry.setdefault("parts", {})[name] = sc.parts
             if sc.contact is not None:
                 contacts.append(sc.contact)
+        entry["contacts"] = {c["criterion"]: c for c in contacts}
         if sep and contacts:
             entry["contact"] = min(contacts, key=lambda c: c["time"])
             any_hit = True

@@ -9,26 +9,44 @@ import sys
 
 import pytest
 
-EXPECTED = {1: None, 2: "aft", 3: "nose"}
+EXPECTED = {1: None, 2: ("aft", "aft-inner-edge"), 3: ("nose", "nose-inner-edge")}
 
 
 @pytest.mark.parametrize("case", [1, 2, 3])
 def test_example1_outcomes(example1, case):
     """Case 1 clear; case 2 the aft end strikes (θ3 > 0 builds up); case 3
-    the nose strikes (θ3 < 0) — the paper's verdicts, on both strap-ons
-    alike (the ring is symmetric)."""
+    the nose strikes (θ3 < 0) — the paper's verdicts, by every criterion and
+    on both strap-ons alike (the ring is symmetric). The zone and the tip
+    pairs (placed at the outline's inner corners) agree exactly; the
+    two-plane projection, enlarged by d/2 all round, is the most cautious."""
     s = example1[case].summary
     assert s["outcome"] == ("clear" if case == 1 else "collision")
     for entry in s["strapons"]:
-        contact = entry["contact"]
+        mins = entry["min_clearance"]
+        assert mins["tips"] == pytest.approx(mins["zone"], abs=1e-9) or case == 3
+        assert mins["projection"] <= mins["zone"] + 1e-9
         if EXPECTED[case] is None:
-            assert contact is None
-            assert entry["min_clearance"]["zone"] > 0
+            assert entry["contact"] is None
+            assert min(mins.values()) > 0
         else:
-            assert contact["criterion"] == "zone"
-            assert contact["location"] == EXPECTED[case]
+            zone_at, pair = EXPECTED[case]
+            assert entry["contacts"]["zone"]["location"] == zone_at
+            assert entry["contacts"]["tips"]["location"] == pair
+            assert entry["contacts"]["projection"]["location"] == "core"
+            assert entry["contact"]["time"] == min(c["time"] for c in entry["contacts"].values())
     a, b = (e["min_clearance"]["zone"] for e in s["strapons"])
     assert a == pytest.approx(b, abs=1e-9)
+
+
+def test_case3_aft_pair_clear_nose_pair_hits(example1):
+    """The paper's point about Method 2 (Fig. 3): in case 3 the aft pair's
+    locus shows no collision while the nose tip does hit the core, so every
+    critical point must be monitored."""
+    pairs = example1[3].summary["strapons"][0]["parts"]["tips"]
+    assert pairs["aft-inner-edge"]["contact_time"] is None
+    assert pairs["aft-inner-edge"]["min_clearance"] > 0
+    assert pairs["nose-inner-edge"]["contact_time"] is not None
+    assert pairs["nose-inner-edge"]["min_clearance"] < 0
 
 
 @pytest.mark.parametrize("case", [2, 3])
@@ -37,14 +55,14 @@ def test_contact_is_located_between_samples(example1, case):
     clearance there is zero to 1e-6 m, and it is above the margin 1 ms
     before and below it 1 ms after (located to better than 1 ms)."""
     r = example1[case]
-    contact = r.summary["strapons"][0]["contact"]
-    t = contact["time"]
     traj = r.trajectory_solution
-    c = lambda s: float(traj.evaluate("clearance_zone", s)[0][0, 0])  # noqa: E731
-    assert abs(c(t)) < 1e-6
-    assert c(t - 1e-3) > 0 > c(t + 1e-3)
-    step = r.problem.problem.output_step
-    assert abs(t / step - round(t / step)) > 1e-3  # not on the sample grid
+    for name, contact in r.summary["strapons"][0]["contacts"].items():
+        t = contact["time"]
+        c = lambda s: float(traj.evaluate(f"clearance_{name}", s)[0][0, 0])  # noqa: E731
+        assert abs(c(t)) < 1e-6
+        assert c(t - 1e-3) > 0 > c(t + 1e-3)
+        step = r.problem.problem.output_step
+        assert abs(t / step - round(t / step)) > 1e-3  # not on the sample grid
 
 
 def test_minimum_is_located_between_samples(example1):
@@ -74,7 +92,7 @@ def test_simulate_command_writes_outputs(tmp_path):
     assert summary["outcome"] == "collision"
     s1 = summary["strapons"][0]
     assert set(s1) >= {"number", "separating", "min_clearance", "min_clearance_time", "contact"}
-    assert s1["contact"]["location"] == "aft"
+    assert s1["contacts"]["zone"]["location"] == "aft"
     assert len(summary["core"]["peak_disturbance_moment"]) == 3
     with open(out / "trajectory.csv") as fh:
         rows = list(csv.reader(fh))

@@ -778,6 +778,7 @@ def test_no_criterion():
 def test_tips_criterion_without_pairs():
     data = thrusters_problem()
     data["clearance"]["criteria"] = ["zone", "tips"]
+    data["clearance"].pop("tips", None)
     expect_error(data, "clearance.tips", "at least one")
 
 

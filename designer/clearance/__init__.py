@@ -2,15 +2,15 @@
 
 Each criterion is a module with ``NAME``, ``build(model) -> casadi.Function``
 (``(x, t, p, mode) -> (clearance[N], aux...)``, symbolic, from the one
-model) and ``location(aux, j) -> str``. :mod:`designer.clearance.history`
+model) and ``location(aux, j, model) -> str``. :mod:`designer.clearance.history`
 turns them into numbers over a trajectory.
 """
 
 from __future__ import annotations
 
-from designer.clearance import zone
+from designer.clearance import projection, tips, zone
 
-CRITERIA = {zone.NAME: zone}
+CRITERIA = {m.NAME: m for m in (zone, tips, projection)}
 
 
 def criterion(name: str):

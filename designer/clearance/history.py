@@ -11,6 +11,7 @@ from scipy.optimize import brentq, minimize_scalar
 from designer.clearance import criterion
 
 TIME_TOL = 1e-7  # s, location accuracy of minima and contacts
+FAR_PART = 1e5  # m, a part this far is no part (a body against itself)
 
 
 @dataclass
@@ -26,11 +27,15 @@ class StraponClearance:
     contact : dict or None
         ``{"time", "criterion", "location"}`` of the first time the
         clearance falls below the margin.
+    parts : dict
+        For criteria made of parts (tip pairs, bodies hit): label ->
+        ``{"min_clearance", "min_clearance_time", "contact_time"}``.
     """
 
     min_clearance: float
     min_time: float
     contact: dict | None
+    parts: dict
 
 
 @dataclass
@@ -79,12 +84,14 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
     t = traj.nodes()
     c, aux = values(traj, t)
 
-    def at(s: float, j: int) -> float:
-        return float(values(traj, np.array([s]))[0][0, j - 1])
+    def at(s: float, j: int, key: str | None = None) -> float:
+        c_s, aux_s = values(traj, np.array([s]))
+        return float((c_s if key is None else aux_s[key])[0, j - 1])
 
     def aux_at(s: float) -> dict:
         return {k: v[0] for k, v in values(traj, np.array([s]))[1].items()}
 
+    parts_of = getattr(module, "parts", lambda model: {})(traj.model)
     result = {}
     for j in range(1, traj.model.n + 1):
         series = c[:, j - 1]
@@ -93,8 +100,17 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
         t_hit = _first_crossing(t, series, margin, lambda s: at(s, j))
         if t_hit is not None:
             contact = {"time": t_hit, "criterion": name,
-                       "location": module.location(aux_at(t_hit + TIME_TOL), j)}
-        result[j] = StraponClearance(cmin, tmin, contact)
+                       "location": module.location(aux_at(t_hit + TIME_TOL), j, traj.model)}
+        parts = {}
+        for label, key in parts_of.items():
+            ps = aux[key][:, j - 1]
+            if np.all(ps >= FAR_PART):
+                continue
+            f = lambda s, key=key: at(s, j, key)  # noqa: E731
+            pt, pc = _refined_minimum(t, ps, f)
+            parts[label] = {"min_clearance": pc, "min_clearance_time": pt,
+                            "contact_time": _first_crossing(t, ps, margin, f)}
+        result[j] = StraponClearance(cmin, tmin, contact, parts)
     return CriterionHistory(name, t, c, aux, result)
 
 

@@ -93,6 +93,6 @@ def boundary(model, p, theta3):
     return [float(f(v, p)) for v in theta3]
 
 
-def location(aux: dict, j: int) -> str:
+def location(aux: dict, j: int, model=None) -> str:
     """Where a zone contact happens: ``aft`` for θ3 > 0, else ``nose``."""
     return "aft" if aux["theta3"][j - 1] > 0 else "nose"

@@ -1,0 +1,56 @@
+"""Geometric primitives of the clearance criteria, written once with CasADi
+operations (symbols or numbers).
+
+These are exact and therefore not smooth (they clamp, take minima and
+switch on signs); the optimiser uses the smooth forms of each criterion.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def point_in_cylinder_frame(point, centre, axis):
+    """Axial coordinate z and radial distance ρ [m] of ``point`` about a
+    cylinder whose axis passes through ``centre`` along unit ``axis``."""
+    d = point - centre
+    z = ca.dot(d, axis)
+    rho = ca.norm_2(d - z * axis)
+    return z, rho
+
+
+def signed_distance_to_cylinder(z, rho, radius, forward, aft):
+    """Signed distance [m] of a point (axial z, radial ρ) from the solid
+    cylinder of ``radius`` spanning z in [-aft, forward]: positive outside,
+    minus the depth inside. ``forward``/``aft`` may be infinite."""
+    dr = rho - radius
+    dz = ca.fmax(z - forward, -aft - z)
+    outside = ca.sqrt(ca.fmax(dr, 0) ** 2 + ca.fmax(dz, 0) ** 2)
+    inside = ca.fmax(dr, dz)
+    return ca.if_else(ca.logic_and(dr <= 0, dz <= 0), inside, outside)
+
+
+def point_segment_distance(p, a, b):
+    """Distance [m] from point ``p`` to the segment ``a``-``b`` (any dimension)."""
+    ab = b - a
+    s = ca.dot(p - a, ab) / ca.fmax(ca.dot(ab, ab), 1e-300)
+    s = ca.fmin(ca.fmax(s, 0), 1)
+    return ca.norm_2(p - (a + s * ab))
+
+
+def _cross2(u, v):
+    return u[0] * v[1] - u[1] * v[0]
+
+
+def segment_segment_distance_2d(a, b, c, d):
+    """Distance [m] between the 2-D segments ``a``-``b`` and ``c``-``d``:
+    zero when they cross, else the least end-point-to-segment distance
+    (in the plane a non-crossing pair is closest at an end point)."""
+    ends = ca.fmin(ca.fmin(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
+                   ca.fmin(point_segment_distance(c, a, b), point_segment_distance(d, a, b)))
+    o1 = _cross2(b - a, c - a)
+    o2 = _cross2(b - a, d - a)
+    o3 = _cross2(d - c, a - c)
+    o4 = _cross2(d - c, b - c)
+    crossing = ca.logic_and(o1 * o2 < 0, o3 * o4 < 0)
+    return ca.if_else(crossing, 0, ends)
