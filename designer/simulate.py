@@ -36,6 +36,9 @@ class SimulationResult:
         Mechanism reaction on the core, body axes: force [N], moment [N m].
     summary : dict
         The document written as ``summary.json``.
+    poses : ndarray (K, N+1, 12)
+        Per sample and body: centre of mass in C [m] and ``R_CB`` (body to
+        C) flattened column by column, for drawing the bodies.
     zone_boundary : (ndarray, ndarray) or None
         Tilts θ3 [rad] and the radial positions [m] of the zone boundary
         (Eq. 18), for the zone figure.
@@ -52,6 +55,7 @@ class SimulationResult:
     summary: dict
     trajectory_solution: Trajectory
     zone_boundary: tuple | None = None
+    poses: np.ndarray | None = None
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``summary.json``, ``trajectory.csv`` and the figures."""
@@ -180,8 +184,9 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
         span = max(np.max(np.abs(th)), np.radians(5.0)) * 1.2
         grid = np.linspace(-span, span, 241)
         boundary = (grid, np.array(zone.boundary(model, traj.p, grid)))
+    poses = traj.evaluate("poses", traj.samples)[0]
     return SimulationResult(problem, traj.samples, rows, clearances, nodes, dist, summary, traj,
-                            boundary)
+                            boundary, poses)
 
 
 def _final_state(traj: Trajectory, j: int) -> dict:

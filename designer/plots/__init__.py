@@ -25,12 +25,16 @@ def show_or_save(fig, filename: str | Path | None):
 
 def simulation_figures(result, directory: Path) -> list[Path]:
     """All figures of a simulation, written into ``directory``."""
-    from designer.plots import clearance, disturbance, snapshots, zone
+    from designer.plots import clearance, disturbance, projection, snapshots, tips, zone
 
     out = [clearance.plot_clearance(result, filename=directory / "clearance.png")]
     if "zone" in result.clearances:
         out.append(zone.plot_zone(result, filename=directory / "zone.png"))
         out.append(snapshots.plot_snapshots(result, filename=directory / "snapshots.png"))
+    if "tips" in result.clearances:
+        out.append(tips.plot_tips(result, filename=directory / "tips.png"))
+    out.append(projection.plot_projection(result, filename=directory / "projection.png"))
+    out.append(projection.animate_separation(result, filename=directory / "separation.gif"))
     if result.problem.mechanism.type == "springs":
         out.append(disturbance.plot_disturbance(result, filename=directory / "core_disturbance.png"))
     return out
