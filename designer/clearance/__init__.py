@@ -26,3 +26,23 @@ def criterion(name: str):
             f"clearance criterion '{name}' is not available in this version "
             f"(available: {', '.join(CRITERIA)})")
     return CRITERIA[name]
+
+
+def build_smooth(model, names) -> "casadi.Function":  # noqa: F821
+    """``smooth(x, t, p, mode) -> g`` stacking every smooth constraint of
+    the criteria ``names`` (each must stay >= the margin), and the list of
+    (criterion, strap-on number) of each entry of g."""
+    import casadi as ca
+
+    x, t, mode = model.x, model.t, model.mode
+    bodies = model.bodies(model.effective_state(x, t, mode), t, mode)
+    g, labels = [], []
+    for name in names:
+        rows = criterion(name).smooth(model, bodies)
+        for j, row in enumerate(rows, start=1):
+            if j not in model.separating:
+                continue
+            g += row
+            labels += [(name, j)] * len(row)
+    return ca.Function("smooth_clearance", [x, t, model.p, mode], [ca.vertcat(*g)],
+                       ["x", "t", "p", "mode"], ["g"]), labels

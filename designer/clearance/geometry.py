@@ -54,3 +54,39 @@ def segment_segment_distance_2d(a, b, c, d):
     o4 = _cross2(d - c, b - c)
     crossing = ca.logic_and(o1 * o2 < 0, o3 * o4 < 0)
     return ca.if_else(crossing, 0, ends)
+
+
+# --------------------------------------------------------------------------
+# Smooth forms, for the optimiser (path constraints of the collocation)
+
+SHARPNESS = 1e3  # 1/m: smooth min/max err by at most log(n)/SHARPNESS (0.7 mm for n = 2)
+
+
+def smooth_max(values, k: float = SHARPNESS):
+    """Log-sum-exp of ``values`` [m]: smooth, and max <= result <= max + log(n)/k.
+
+    Written about the exact max so it cannot overflow; the max cancels
+    analytically, so the function stays smooth."""
+    v = ca.vertcat(*values)
+    m = ca.mmax(v)
+    return m + ca.log(ca.sum1(ca.exp(k * (v - m)))) / k
+
+
+def smooth_min(values, k: float = SHARPNESS):
+    """Smooth lower bound of min: min - log(n)/k <= result <= min."""
+    return -smooth_max([-v for v in values], k)
+
+
+def smooth_clamp01(s, k: float = SHARPNESS * 10):
+    """Smooth clamp of s to [0, 1] (softplus on both sides; error <= log(2)/k)."""
+    lo = ca.log(1 + ca.exp(-k * ca.fabs(s))) / k + ca.fmax(s, 0)  # softplus(s)
+    return 1 - (ca.log(1 + ca.exp(-k * ca.fabs(1 - lo))) / k + ca.fmax(1 - lo, 0))
+
+
+def smooth_point_segment_distance(p, a, b, eps: float = 1e-6):
+    """Point-to-segment distance [m] with the closest-point parameter
+    clamped smoothly and the norm regularised (sqrt(d² + eps²) - eps)."""
+    ab = b - a
+    s = smooth_clamp01(ca.dot(p - a, ab) / (ca.dot(ab, ab) + 1e-12))  # a point when a = b
+    d = p - (a + s * ab)
+    return ca.sqrt(ca.dot(d, d) + eps**2) - eps

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from designer.clearance.geometry import segment_segment_distance_2d
+from designer.clearance.geometry import (SHARPNESS, segment_segment_distance_2d,
+                                         smooth_max, smooth_min,
+                                         smooth_point_segment_distance)
 from designer.model.rotations import rot_x
 
 NAME = "projection"
@@ -101,3 +103,42 @@ def location(aux: dict, j: int, model) -> str:
 def parts(model) -> dict:
     """Bodies reported one by one: body name -> aux output."""
     return {body_name(b): f"body{b}" for b in range(model.n + 1)}
+
+
+SMOOTH_POINTS = 17  # points along the strap-on segment in the smooth form
+
+
+def smooth(model, bodies) -> list[list]:
+    """Smooth constraints of the two-plane projection, per strap-on: one per
+    other body, the smooth max over the two views of the smooth min over
+    ``SMOOTH_POINTS`` points of the strap-on segment (nose, aft and evenly
+    between) of their smooth distance to the body's projected axis, less
+    its enlarged radius. Unlike the exact form it never misses a crossing
+    (a crossing point lies near the axis). It departs from the exact value
+    by the smoothing (at most log(17)/k + log(2)/k ≈ 3.5 mm, conservative)
+    and by sampling the segment every 1/16 of its length (not conservative;
+    nil when the minimum is at an end, as for a strap-on tilting about its
+    centre of mass against the core; against a neighbour met mid-segment it
+    was 0.14 m with 9 points and below 1 mm with 17 on the bundled
+    problems, which the tests check)."""
+    lf, la = model.par("strapons.forward_length"), model.par("strapons.aft_length")
+    segs = body_segments(model, bodies)
+    e1 = ca.DM([1.0, 0.0, 0.0])
+    out = []
+    for j in range(1, model.n + 1):
+        R_CS = rot_x(model.azimuth(j))
+        planes = ((e1, R_CS[:, 1]), (R_CS[:, 1], R_CS[:, 2]))
+        nose, aft = _axis_segment(bodies[j], lf, la)
+        points = [nose + (aft - nose) * (i / (SMOOTH_POINTS - 1)) for i in range(SMOOTH_POINTS)]
+        row = []
+        for b, (p0, p1, radius) in enumerate(segs):
+            if b == j:
+                continue
+            views = []
+            for u, v in planes:
+                q0, q1 = _view((p0, p1), u, v)
+                dists = [smooth_point_segment_distance(pt, q0, q1) for pt in _view(points, u, v)]
+                views.append(smooth_min(dists) - radius)
+            row.append(smooth_max(views) - ca.log(2.0) / SHARPNESS)
+        out.append(row)
+    return out

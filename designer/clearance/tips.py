@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from designer.clearance.geometry import point_in_cylinder_frame, signed_distance_to_cylinder
+from designer.clearance.geometry import (point_in_cylinder_frame, signed_distance_to_cylinder,
+                                         smooth_max)
 from designer.model.rotations import rot_x
 
 NAME = "tips"
@@ -81,3 +82,27 @@ def location(aux: dict, j: int, model) -> str:
 def parts(model) -> dict:
     """Tip pairs reported one by one: pair name -> aux output."""
     return {tip.name: f"pair{k}" for k, tip in enumerate(model.problem.clearance.tips)}
+
+
+def smooth(model, bodies) -> list[list]:
+    """Smooth constraints of the pair-of-tips criterion, per strap-on: one
+    per pair, max(ρ - R, z - l_fwd, -l_aft - z) written as a log-sum-exp
+    shifted down by log(3)/k. That is never above the exact signed distance
+    and at most log(3)/k = 1.1 mm below it beside the core's side wall or
+    inside; beyond a corner of the core it is the larger of the radial and
+    axial gaps, below the exact corner distance by up to (√2 - 1) of it."""
+    from designer.clearance.geometry import SHARPNESS
+
+    R = model.par("core.diameter") / 2
+    fwd, aft = model.par("core.forward_length"), model.par("core.aft_length")
+    core = bodies[0]
+    out = []
+    for j in range(1, model.n + 1):
+        row = []
+        for k in range(len(model.problem.clearance.tips)):
+            s_tip, _ = tip_points(model, bodies, j, k)
+            z, rho = point_in_cylinder_frame(s_tip, core.x, core.R[:, 0])
+            gaps = [rho - R, z - fwd, -aft - z]
+            row.append(smooth_max(gaps) - ca.log(3.0) / SHARPNESS)
+        out.append(row)
+    return out

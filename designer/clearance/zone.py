@@ -96,3 +96,22 @@ def boundary(model, p, theta3):
 def location(aux: dict, j: int, model=None) -> str:
     """Where a zone contact happens: ``aft`` for θ3 > 0, else ``nose``."""
     return "aft" if aux["theta3"][j - 1] > 0 else "nose"
+
+
+def smooth(model, bodies) -> list[list]:
+    """Smooth constraints of the zone criterion, per strap-on.
+
+    The exact clearance is r - D/2 - (d/2) cos θ3 - max(l_a sin θ3,
+    -l_f sin θ3), so it is at least the margin exactly when both branches
+    are: two smooth expressions whose minimum *is* the exact clearance (no
+    conservatism; smooth wherever r > 0)."""
+    D = model.par("core.diameter")
+    d = model.par("strapons.diameter")
+    lf = model.par("strapons.forward_length")
+    la = model.par("strapons.aft_length")
+    out = []
+    for j in range(1, model.n + 1):
+        r, _, theta3 = radial_plane(bodies[0], bodies[j])
+        base = r - D / 2 - d / 2 * ca.cos(theta3)
+        out.append([base - la * ca.sin(theta3), base + lf * ca.sin(theta3)])
+    return out
