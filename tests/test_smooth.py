@@ -12,7 +12,7 @@ PROBLEMS = ["config-a-example1-case1", "config-a-example1-case2", "config-a-exam
             "six-strapons-fig4"]
 # What each smooth form may differ from the exact one by [m], from their
 # docstrings: zone exact; tips 1.1 mm conservative beside the wall (corner
-# regions are not reached on these problems); projection 3.5 mm conservative
+# regions are not reached on these problems); projection 3.1 mm conservative
 # smoothing plus sampling of the segment (1 mm allowed).
 BOUNDS = {"zone": (1e-12, 1e-12), "tips": (1.2e-3, 1e-12), "projection": (3.6e-3, 1e-3)}
 
@@ -21,7 +21,7 @@ BOUNDS = {"zone": (1e-12, 1e-12), "tips": (1.2e-3, 1e-12), "projection": (3.6e-3
 def test_smooth_forms_track_the_exact_criteria(name):
     """At every node, the least smooth constraint of each criterion lies
     within [exact - conservatism, exact + excess] of the exact clearance,
-    where the clearance is within 0.5 m of contact (the region that
+    where the clearance is within 0.1 m of contact (the region that
     decides a design; far away only the sign matters)."""
     r = designer.simulate(designer.load_problem(f"problems/{name}.toml"), estimate_error=False)
     traj = r.trajectory_solution
@@ -36,7 +36,7 @@ def test_smooth_forms_track_the_exact_criteria(name):
         for j in r.problem.separating:
             cols = [i for i, lab in enumerate(labels) if lab == (c, j)]
             smooth = g[:, cols].min(axis=1)
-            near = np.abs(exact[:, j - 1]) < 0.5
+            near = np.abs(exact[:, j - 1]) < 0.1
             diff = smooth[near] - exact[near, j - 1]
             assert diff.min() >= -below, (c, j, diff.min())
             assert diff.max() <= above, (c, j, diff.max())

@@ -105,22 +105,21 @@ def parts(model) -> dict:
     return {body_name(b): f"body{b}" for b in range(model.n + 1)}
 
 
-SMOOTH_POINTS = 17  # points along the strap-on segment in the smooth form
+SMOOTH_POINTS = 9  # points along the strap-on segment in the smooth form
 
 
 def smooth(model, bodies) -> list[list]:
     """Smooth constraints of the two-plane projection, per strap-on: one per
     other body, the smooth max over the two views of the smooth min over
     ``SMOOTH_POINTS`` points of the strap-on segment (nose, aft and evenly
-    between) of their smooth distance to the body's projected axis, less
-    its enlarged radius. Unlike the exact form it never misses a crossing
-    (a crossing point lies near the axis). It departs from the exact value
-    by the smoothing (at most log(17)/k + log(2)/k ≈ 3.5 mm, conservative)
-    and by sampling the segment every 1/16 of its length (not conservative;
-    nil when the minimum is at an end, as for a strap-on tilting about its
-    centre of mass against the core; against a neighbour met mid-segment it
-    was 0.14 m with 9 points and below 1 mm with 17 on the bundled
-    problems, which the tests check)."""
+    between) of their smooth distance to the body's projected axis, and of
+    the axis' two end points to the strap-on segment, less the enlarged
+    radius. For segments that do not cross, the exact distance is at one of
+    the four end points, so only the smoothing separates the two forms: at
+    most log(11)/k + log(2)/k ≈ 3.1 mm, conservative. A crossing (exact
+    distance 0) is seen through the interior points, which lie within 1/8
+    of the segment's length of the crossing: so the smooth form is
+    negative there too, though less so than the exact one."""
     lf, la = model.par("strapons.forward_length"), model.par("strapons.aft_length")
     segs = body_segments(model, bodies)
     e1 = ca.DM([1.0, 0.0, 0.0])
@@ -137,7 +136,11 @@ def smooth(model, bodies) -> list[list]:
             views = []
             for u, v in planes:
                 q0, q1 = _view((p0, p1), u, v)
-                dists = [smooth_point_segment_distance(pt, q0, q1) for pt in _view(points, u, v)]
+                pts = _view(points, u, v)
+                # the exact 2-D distance of non-crossing segments is at one of
+                # the four end points; the interior points catch a crossing
+                dists = [smooth_point_segment_distance(pt, q0, q1) for pt in pts]
+                dists += [smooth_point_segment_distance(q, pts[0], pts[-1]) for q in (q0, q1)]
                 views.append(smooth_min(dists) - radius)
             row.append(smooth_max(views) - ca.log(2.0) / SHARPNESS)
         out.append(row)
