@@ -31,7 +31,9 @@ from pydantic import (
     ValidationError,
 )
 
+from designer.design.spec import Design
 from designer.errors import ProblemError
+from designer.scenarios import Scenarios
 
 # --------------------------------------------------------------------------
 # Scalar types
@@ -224,6 +226,8 @@ class Problem(_Model):
     strapons: Strapons
     mechanism: Mechanism
     clearance: Clearance = Clearance()
+    design: Design | None = None
+    scenarios: Scenarios | None = None
     _source: str = PrivateAttr(default="<dict>")
 
     # ------------------------------------------------------------------
@@ -492,9 +496,40 @@ def _check_semantics(p: Problem, raw: dict) -> None:
             fail(f"mechanism.thrusters[{i}].burn",
                  f"cut-off {th.burn[1]:g} s must come after ignition {th.burn[0]:g} s")
 
+    from designer import scenarios as _scenarios
+
+    _scenarios.check(p, fail)
+    if p.design is not None:
+        _check_design(p, fail)
+
     names = [t.name for t in p.clearance.tips]
     for i, n in enumerate(names):
         if n in names[:i]:
             fail(f"clearance.tips[{i}].name", f"tip pair name '{n}' is used twice")
     if "tips" in p.clearance.criteria and not names:
         fail("clearance.tips", "criterion 'tips' needs at least one [[clearance.tips]] pair")
+
+
+def _check_design(p: Problem, fail) -> None:
+    """Design variables must be numeric keys of the problem, inside bounds."""
+    from designer.model.parameters import numeric_leaves, problem_data
+
+    leaves = numeric_leaves(problem_data(p))
+    seen = set()
+    for i, v in enumerate(p.design.variables):
+        base = f"design.variables[{i}]"
+        if v.path not in leaves:
+            close = difflib.get_close_matches(v.path, list(leaves), n=1, cutoff=0.7)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            fail(f"{base}.path", f"'{v.path}' is not a numeric key of this problem{hint}")
+        if v.path in seen:
+            fail(f"{base}.path", f"'{v.path}' is a design variable twice")
+        seen.add(v.path)
+        if not v.lower < v.upper:
+            fail(f"{base}.upper", f"must exceed lower ({v.upper:g} <= {v.lower:g})")
+        start = leaves[v.path] if v.initial is None else v.initial
+        if not v.lower <= start <= v.upper:
+            fail(f"{base}.initial" if v.initial is not None else f"{base}.lower",
+                 f"the starting value {start:g} lies outside [{v.lower:g}, {v.upper:g}]")
+    if "tips" in p.design.criteria and not p.clearance.tips:
+        fail("design.criteria", "criterion 'tips' needs [[clearance.tips]] pairs")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from designer.clearance import history, zone
+from designer.clearance import excursion, history, zone
 from designer.simulation import RTOL, Trajectory, compiled_model, integrate
 
 TRAJECTORY_COLUMNS = ["x1", "x2", "x3", "theta1", "theta2", "theta3",
@@ -36,6 +36,9 @@ class SimulationResult:
         Mechanism reaction on the core, body axes: force [N], moment [N m].
     summary : dict
         The document written as ``summary.json``.
+    excursion : dict
+        The core's permissible attitude excursion history
+        (:func:`designer.clearance.excursion.excursion_history`).
     poses : ndarray (K, N+1, 12)
         Per sample and body: centre of mass in C [m] and ``R_CB`` (body to
         C) flattened column by column, for drawing the bodies.
@@ -56,6 +59,7 @@ class SimulationResult:
     trajectory_solution: Trajectory
     zone_boundary: tuple | None = None
     poses: np.ndarray | None = None
+    excursion: dict | None = None
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``summary.json``, ``trajectory.csv`` and the figures."""
@@ -178,6 +182,11 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
             "position_error_estimate_m": error,
         },
     }
+    exc = excursion.excursion_history(traj)
+    entries = excursion.summary_entries(exc)
+    summary["core"].update(entries["core"])
+    for entry in strapons:
+        entry.update(entries["strapons"][entry["number"]])
     boundary = None
     if "zone" in clearances:
         th = clearances["zone"].aux["theta3"]
@@ -186,7 +195,7 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
         boundary = (grid, np.array(zone.boundary(model, traj.p, grid)))
     poses = traj.evaluate("poses", traj.samples)[0]
     return SimulationResult(problem, traj.samples, rows, clearances, nodes, dist, summary, traj,
-                            boundary, poses)
+                            boundary, poses, exc)
 
 
 def _final_state(traj: Trajectory, j: int) -> dict:

@@ -130,10 +130,36 @@ class Schedule:
         return [t for t in pts if 0 <= t <= self.end]
 
 
+def event_time(model: SeparationModel, p, event):
+    """Time [s] of a time event ``(kind, j, k)`` as an expression of the
+    parameter vector ``p`` (numbers or CasADi symbols: one formula serves
+    the simulator's schedule and the optimiser's phase boundaries).
+
+    Kinds: ``release`` (of strap-on j), ``ignition`` and ``cutoff`` (of
+    thruster k on strap-on j), ``black_box_end`` (strap-on j), ``table``
+    (node k of the core's attitude table).
+    """
+    kind, j, k = event
+    par = lambda path: p[model.index[path]]  # noqa: E731
+    release = par("strapons.release_time")
+    if kind == "release":
+        return release
+    if kind == "ignition":
+        return release + par(f"mechanism.thrusters.{k}.burn.0")
+    if kind == "cutoff":
+        return release + par(f"mechanism.thrusters.{k}.burn.1")
+    if kind == "black_box_end":
+        return release + par("mechanism.duration")
+    if kind == "table":
+        return par(f"core.attitude_table.time.{k}")
+    raise ValueError(f"unknown time event {kind!r}")
+
+
 def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
     """The time events of a run with parameter vector ``p``."""
     v = lambda path: model.value(p, path)  # noqa: E731
-    release = {j: v("strapons.release_time") for j in model.separating}
+    at = lambda *event: float(event_time(model, p, event))  # noqa: E731
+    release = {j: at("release", j, None) for j in model.separating}
     duration = v("problem.duration")
     end = max(release.values()) + duration if release else duration
     step = v("problem.output_step")
@@ -144,17 +170,14 @@ def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
     burns = []
     for j in model.separating:
         for k in range(len(model.thrusters)):
-            a = release[j] + v(f"mechanism.thrusters.{k}.burn.0")
-            b = release[j] + v(f"mechanism.thrusters.{k}.burn.1")
-            burns.append((j, k, a, b))
+            burns.append((j, k, at("ignition", j, k), at("cutoff", j, k)))
     black_box = {}
     impulsive = True
     if model.mechanism == "black_box":
-        tau = v("mechanism.duration")
-        impulsive = tau == 0
+        impulsive = v("mechanism.duration") == 0
         if not impulsive:
-            black_box = {j: (release[j], release[j] + tau) for j in model.separating}
-    table = [v(f"core.attitude_table.time.{k}") for k in range(model.n_table)]
+            black_box = {j: (release[j], at("black_box_end", j, None)) for j in model.separating}
+    table = [at("table", None, k) for k in range(model.n_table)]
     return Schedule(end, samples, release, burns, black_box, table, impulsive)
 
 

@@ -266,8 +266,29 @@ def test_unknown_key_without_a_close_match_lists_the_keys():
 
 def test_unknown_top_level_section():
     data = thrusters_problem()
-    data["design"] = {"objective": "total_impulse"}  # comes in a later version
-    expect_error(data, "design", "unknown key 'design'", "expected one of", "strapons")
+    data["outputs"] = {"samples": 10}  # no such section, nothing like it
+    expect_error(data, "outputs", "unknown key 'outputs'", "expected one of", "strapons")
+
+
+def test_design_variable_must_be_a_numeric_key():
+    data = thrusters_problem()
+    data["design"] = {"objective": "total_impulse",
+                      "variables": [{"path": "mechanism.thrusters.1.thrust", "lower": 0.0, "upper": 1e4},
+                                    {"path": "mechanism.thruster.0.thrust", "lower": 0.0, "upper": 1e4}]}
+    expect_error(data, "design.variables[1].path", "not a numeric key", "did you mean")
+
+
+def test_design_variable_start_outside_bounds():
+    data = thrusters_problem()
+    data["design"] = {"objective": "total_impulse",
+                      "variables": [{"path": "mechanism.thrusters.1.thrust", "lower": 0.0, "upper": 1e3}]}
+    expect_error(data, "design.variables[0].lower", "outside")
+
+
+def test_scenario_path_must_be_a_numeric_key():
+    data = thrusters_problem()
+    data["scenarios"] = {"strapons.thrust.magnitud": [0.0, 1.0]}
+    expect_error(data, 'scenarios."strapons.thrust.magnitud"', "not a numeric key", "did you mean")
 
 
 def test_misspelt_top_level_section():

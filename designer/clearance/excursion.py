@@ -55,12 +55,13 @@ already overlap or touch (separating-axis gap <= 0) ζ = 0.
 Relation to the paper. The paper keeps only event 1 with the aft corner
 (l0 = core aft length, "the lower solution h*") and the inner face, and
 calls the excursion unlimited when Eq. 20 has no real root or when Q1
-lies beyond the strap-on's end (O^j Q1 > sqrt(d²/4 + l²)). That is right
-only when the core's end lies beyond the strap-on's: when the core is
-longer than the strap-on reaches (Configuration A: core ±10 m, strap-on
--4..+6 m) its side meets the strap-on's inner corner first (event 2), at a
-finite angle, while the literal paper says "unlimited". The forward end is
-the mirror image (l0 = core forward length, upper solution).
+lies beyond the strap-on's end (O^j Q1 > sqrt(d²/4 + l²)). That is
+complete only while the core's end lies alongside the strap-on (its
+corner meets the inner face). When the core reaches beyond the strap-on's
+end (Configuration A: core -10..+10 m, strap-on -4..+6 m) the core's side
+meets the strap-on's inner corner first (event 2), at a finite angle,
+where the literal paper says "unlimited". The forward end is the mirror
+image (l0 = core forward length, upper solution).
 
 Infinite core lengths ("inf") are capped at :data:`CORE_LENGTH_CAP`: the
 end of such a core cannot reach a strap-on, and its sides give the same

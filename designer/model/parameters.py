@@ -19,6 +19,8 @@ import math
 from typing import Any
 
 STRUCTURAL = {"strapons.count", "strapons.separating"}
+# sections that say what to do with the physics, not what the physics is
+NOT_PARAMETERS = {"design", "scenarios", "envelope", "dispersions"}
 
 
 def numeric_leaves(data: Any, prefix: str = "") -> dict[str, float]:
@@ -32,7 +34,7 @@ def numeric_leaves(data: Any, prefix: str = "") -> dict[str, float]:
         return out
     for key, value in items:
         path = f"{prefix}.{key}" if prefix else str(key)
-        if path in STRUCTURAL:
+        if path in STRUCTURAL or path in NOT_PARAMETERS:
             continue
         if isinstance(value, bool):
             continue
@@ -96,8 +98,15 @@ def _tuples_to_lists(x: Any) -> Any:
 
 
 def editable_data(problem) -> dict:
-    """:func:`problem_data` with tuples turned into lists (settable)."""
-    return _tuples_to_lists(problem_data(problem))
+    """The problem as a dict that validates again: :func:`problem_data`
+    with lists (settable) and without the defaults of the mechanism keys
+    that do not belong to its type."""
+    from designer.problem import MECHANISM_KEYS
+
+    data = _tuples_to_lists(problem_data(problem))
+    mech = data["mechanism"]
+    data["mechanism"] = {k: v for k, v in mech.items() if k in MECHANISM_KEYS[mech["type"]]}
+    return data
 
 
 def with_values(problem, values: dict[str, float]):

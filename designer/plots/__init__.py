@@ -34,6 +34,10 @@ def simulation_figures(result, directory: Path) -> list[Path]:
     if "tips" in result.clearances:
         out.append(tips.plot_tips(result, filename=directory / "tips.png"))
     out.append(projection.plot_projection(result, filename=directory / "projection.png"))
+    if result.excursion is not None:
+        from designer.plots import excursion
+
+        out.append(excursion.plot_excursion(result.excursion, filename=directory / "excursion.png"))
     out.append(projection.animate_separation(result, filename=directory / "separation.gif"))
     if result.problem.mechanism.type == "springs":
         out.append(disturbance.plot_disturbance(result, filename=directory / "core_disturbance.png"))

@@ -1,0 +1,382 @@
+"""The design NLP: every scenario's separation transcribed by collocation
+(phase by phase, see :mod:`designer.design.phases`) around shared design
+variables, with the objective and constraints of the ``[design]`` section.
+
+Variables are scaled (design variables by their ``scale``, states by their
+magnitude in the starting simulation, phase durations by their starting
+length); clearance constraints are in metres, the core moment in units of
+its starting peak.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from designer.clearance import build_smooth
+from designer.clearance import zone as zone_criterion
+from designer.design.collocation import Scheme, transcribe_phase
+from designer.design.phases import phases_of
+from designer.simulation import compiled_model, event_time, integrate
+
+STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
+          "Infeasible_Problem_Detected": "infeasible"}
+
+
+@dataclass
+class ScenarioGrid:
+    """One scenario's transcription: phases, symbols and what to evaluate."""
+
+    values: dict
+    p: ca.MX
+    phases: list
+    grids: list = field(default_factory=list)
+    clearance: list = field(default_factory=list)  # (MX vector g, labels) per phase
+    moments: list = field(default_factory=list)  # (MX 3-vector, weight, time) per point
+    durations: list = field(default_factory=list)
+    x_end: ca.MX | None = None
+    t_end: ca.MX | None = None
+    margin_constraints: list = field(default_factory=list)
+
+
+@dataclass
+class NLPSolution:
+    """Numbers from a solved (or failed) design NLP."""
+
+    status: str
+    ipopt_status: str
+    iterations: int
+    wall_time_s: float
+    objective: float
+    variables: dict
+    min_clearance: list  # per scenario: criterion -> min over points [m]
+    margin_sensitivity: float  # d(objective)/d(margin)
+    bound_multipliers: dict  # path -> (lower dual, upper dual, active side or None)
+    constraint_report: list
+    moment_history: list  # per scenario: (t, |M|) at the points
+    clearance_history: list  # per scenario: criterion -> (t, min g)
+
+
+def _objective_value(kind, J, M_ref):
+    if kind == "core_moment_peak":
+        return M_ref * float(np.sqrt(max(J, 0.0)))
+    if kind == "core_moment_rms":
+        return M_ref * float(np.sqrt(max(J, 0.0)))
+    if kind == "max_min_clearance":
+        return -J
+    return J
+
+
+def spring_energy(model, p) -> ca.MX:
+    """Energy stored in one strap-on's springs at release [J], ∫_0^ρ P dδ."""
+    out = 0
+    for k, spring in enumerate(model.springs):
+        base = f"mechanism.springs.{k}"
+        rho = p[model.index[f"{base}.compression"]]
+        if spring.law == "linear":
+            out = out + 0.5 * p[model.index[f"{base}.stiffness"]] * rho**2
+        elif spring.law == "polynomial":
+            n = len(spring.force_polynomial)
+            out = out + sum(p[model.index[f"{base}.force_polynomial.{i}"]] * rho ** (i + 1) / (i + 1)
+                            for i in range(n))
+        else:
+            n = len(spring.force_table.deflection)
+            d = [p[model.index[f"{base}.force_table.deflection.{i}"]] for i in range(n)]
+            f = [p[model.index[f"{base}.force_table.force.{i}"]] for i in range(n)]
+            # trapezoids of the table clipped to [0, ρ] (held end values beyond)
+            e = f[0] * ca.fmin(ca.fmax(rho, 0), d[0])
+            for i in range(n - 1):
+                a = ca.fmin(ca.fmax(rho, d[i]), d[i + 1])
+                fa = f[i] + (f[i + 1] - f[i]) * (a - d[i]) / (d[i + 1] - d[i])
+                e = e + 0.5 * (f[i] + fa) * (a - d[i])
+            e = e + f[-1] * ca.fmax(rho - d[-1], 0)
+            out = out + e
+    return out
+
+
+def total_impulse(model, p) -> ca.MX:
+    """Side-thruster impulse of one strap-on [N s], Σ T_k (cut-off - ignition)."""
+    return sum(p[model.index[f"mechanism.thrusters.{k}.thrust"]]
+               * (p[model.index[f"mechanism.thrusters.{k}.burn.1"]]
+                  - p[model.index[f"mechanism.thrusters.{k}.burn.0"]])
+               for k in range(len(model.thrusters)))
+
+
+def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
+              verbose: bool = False, warm: dict | None = None) -> NLPSolution:
+    """Transcribe and solve the design NLP.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+        With a ``[design]`` section.
+    scenarios : list of dict
+        Parameter values of each scenario (key path -> value).
+    start : dict
+        Starting values of the design variables (key path -> value).
+    intervals : int
+        Collocation intervals over the window (shared among the phases in
+        proportion to their length, at least 2 each).
+    """
+    spec = problem.design
+    cm = compiled_model(problem)
+    model = cm.model
+    fns = cm.functions
+    margin = spec.margin if spec.margin is not None else problem.clearance.margin
+    scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
+    smooth_fn, labels = build_smooth(model, spec.criteria)
+    zone_fn = zone_criterion.build(model)
+    n_sep = len(model.separating)
+
+    opti = ca.Opti()
+    dvars = spec.variables
+    paths = [v.path for v in dvars]
+    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(start[v.path]), 1e-9)
+                      for v in dvars])
+    lower = np.array([v.lower for v in dvars]) / scale
+    upper = np.array([v.upper for v in dvars]) / scale
+    z = opti.variable(len(dvars))
+    opti.set_initial(z, np.array([start[p] for p in paths]) / scale)
+    lo_con = z >= lower
+    up_con = z <= upper
+    opti.subject_to(lo_con)
+    opti.subject_to(up_con)
+    v = z * scale
+    m_par = opti.parameter()
+    opti.set_value(m_par, margin)
+
+    # reference magnitudes from the starting simulations
+    grids: list[ScenarioGrid] = []
+    M_ref = 1.0
+    for values in scenarios:
+        p_num = model.parameter_vector({**start, **values})
+        traj = integrate(cm, p_num)
+        dist = traj.evaluate("disturbance", traj.nodes())[0]
+        M_ref = max(M_ref, float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))))
+        entries = [v[paths.index(path)] if path in paths else float(p_num[i])
+                   for i, path in enumerate(model.paths)]
+        p_sym = ca.vertcat(*entries)
+        grids.append(ScenarioGrid(values, p_sym, phases_of(traj)))
+        grids[-1].traj = traj
+
+    objective_points = []
+    for sg in grids:
+        traj = sg.traj
+        x_all = traj.states(traj.samples)[0]
+        x_scale = np.maximum(np.abs(x_all).max(axis=0), 1e-1)
+        p_sym = sg.p
+        total = sum(ph.end - ph.start for ph in sg.phases)
+        # state at the first phase's start: releases at t = 0 already applied
+        x = ca.DM(model.initial_state())
+        first = sg.phases[0].mode
+        impulsive = 1.0 if model.mechanism != "black_box" or \
+            float(p_num_value(model, sg, "mechanism.duration")) == 0 else 0.0
+        for j in range(1, model.n + 1):
+            if first[model.modes.released(j)] and j in model.separating:
+                x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
+        t0 = 0.0
+        for n_ph, ph in enumerate(sg.phases):
+            mode = ph.mode
+            dur0 = max(ph.end - ph.start, 1e-9)
+            T = opti.variable()
+            opti.set_initial(T, 1.0)
+            Tph = dur0 * T
+            opti.subject_to(T >= 0)
+            sg.durations.append(Tph)
+            N = max(2, int(round(intervals * dur0 / total)))
+            rhs = lambda xx, tt, mode=mode: fns["rhs"](xx, tt, p_sym, mode)  # noqa: E731
+            guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
+            grid = transcribe_phase(opti, scheme, rhs, x, t0, Tph, N, guess=guess,
+                                    span=(ph.start, dur0), x_scale=x_scale)
+            sg.grids.append(grid)
+            gs = []
+            for xk, tk, wk in grid.points():
+                g = smooth_fn(xk, tk, p_sym, mode)
+                gs.append(g)
+                d = fns["disturbance"](xk, tk, p_sym, mode)[3:6] / M_ref
+                sg.moments.append((d, wk, tk))
+                # the mode sequence holds: springs keep the sign of their phase
+                if model.springs:
+                    delta = fns["deflection"](xk, tk, p_sym, mode)
+                    for j in model.separating:
+                        if not mode[model.modes.released(j)]:
+                            continue
+                        for k in range(len(model.springs)):
+                            i = (j - 1) * len(model.springs) + k
+                            on = mode[model.modes.contact(j, k)]
+                            opti.subject_to((delta[i] if on else -delta[i]) >= 0)
+            G = ca.vertcat(*gs)
+            con = G >= m_par
+            opti.subject_to(con)
+            sg.margin_constraints.append(con)
+            sg.clearance.append(G)
+            t_end = t0 + Tph
+            x_end = grid.x_end
+            if ph.boundary is not None:
+                nxt = sg.phases[n_ph + 1].mode
+                for ev in ph.boundary.time_events:
+                    opti.subject_to(t_end == event_time(model, p_sym, ev))
+                if ph.boundary.springs:
+                    j, k = ph.boundary.springs[0]
+                    delta = fns["deflection"](x_end, t_end, p_sym, mode)
+                    opti.subject_to(delta[(j - 1) * len(model.springs) + k] == 0)
+                for j in ph.boundary.releases:
+                    x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
+            x, t0 = x_end, t_end
+        window = event_time(model, p_sym, ("release", model.separating[0], None)) + \
+            p_sym[model.index["problem.duration"]]
+        opti.subject_to(t0 == window)
+        sg.x_end, sg.t_end = x, t0
+
+    # objective
+    kind = spec.objective
+    p0 = grids[0].p
+    use = grids if spec.objective_scenario == "worst" else grids[:1]
+    if kind == "total_impulse":
+        ref = max(float(_num(total_impulse(model, model.parameter_vector(start)))), 1.0)
+        J = n_sep * total_impulse(model, p0) / ref
+        J_scale = ref
+    elif kind == "spring_energy":
+        ref = max(float(_num(spring_energy(model, model.parameter_vector(start)))), 1.0)
+        J = n_sep * spring_energy(model, p0) / ref
+        J_scale = ref
+    elif kind == "core_moment_peak":
+        gamma = opti.variable()
+        opti.set_initial(gamma, 1.0)
+        for sg in use:
+            for d, _, _ in sg.moments:
+                opti.subject_to(ca.dot(d, d) <= gamma)
+        J, J_scale = gamma, 1.0
+    elif kind == "core_moment_rms":
+        eta = opti.variable()
+        opti.set_initial(eta, 1.0)
+        for sg in use:
+            ms = sum(w * ca.dot(d, d) for d, w, _ in sg.moments) / (sg.t_end)
+            opti.subject_to(ms <= eta)
+        J, J_scale = eta, 1.0
+    else:  # max_min_clearance
+        zmin = opti.variable()
+        opti.set_initial(zmin, margin)
+        for sg in use:
+            for G in sg.clearance:
+                opti.subject_to(G >= zmin)
+        J, J_scale = -zmin, 1.0
+    opti.minimize(J)
+
+    # further constraints
+    c = spec.constraints
+    D = p0[model.index["core.diameter"]]
+    d_s = p0[model.index["strapons.diameter"]]
+    for sg in grids:
+        if c.final_radial_gap is not None:
+            r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
+            for j in model.separating:
+                opti.subject_to(r[j - 1] - (D + d_s) / 2 >= c.final_radial_gap)
+        if c.max_final_rate is not None:
+            for j in model.separating:
+                w = sg.x_end[model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
+                opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
+        if c.max_core_moment is not None:
+            cap = (c.max_core_moment / M_ref) ** 2
+            for d, _, _ in sg.moments:
+                opti.subject_to(ca.dot(d, d) <= cap)
+
+    ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
+             "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes"}
+    opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
+    if warm is not None:
+        opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
+    tic = time.perf_counter()
+    try:
+        sol = opti.solve()
+        val = sol.value
+    except RuntimeError:
+        val = opti.debug.value
+    wall = time.perf_counter() - tic
+    raw_val = val
+
+    def val(e):  # noqa: F811 - dense numbers whatever the sparsity
+        v = raw_val(e)
+        v = v.toarray() if hasattr(v, "toarray") else v
+        return np.asarray(v, dtype=float).ravel() if np.ndim(v) else float(v)
+
+    stats = opti.stats()
+    ipopt_status = stats.get("return_status", "unknown")
+    status = STATUS.get(ipopt_status, "failed")
+
+    zv = np.atleast_1d(val(z))
+    variables = {path: float(zv[i] * scale[i]) for i, path in enumerate(paths)}
+    Jv = float(val(J)) * J_scale
+    objective = _objective_value(kind, Jv, M_ref)
+
+    # multipliers: the objective's sensitivity to the margin and the bounds
+    def dual(con):
+        try:
+            return np.atleast_1d(val(opti.dual(con)))
+        except RuntimeError:
+            return None
+
+    to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
+    sens = 0.0
+    report = []
+    for s_i, sg in enumerate(grids):
+        for ph_i, con in enumerate(sg.margin_constraints):
+            lam = dual(con)
+            if lam is None:
+                continue
+            sens += float(np.sum(lam))
+            G = np.atleast_1d(np.asarray(val(sg.clearance[ph_i]), dtype=float))
+            active = int(np.sum(G - margin < 1e-6))
+            if active:
+                report.append({"constraint": "clearance >= margin", "scenario": s_i, "phase": ph_i,
+                               "active_points": active, "multiplier_sum": float(np.sum(lam))})
+    lam_lo, lam_up = dual(lo_con), dual(up_con)
+    bounds = {}
+    for i, path in enumerate(paths):
+        lo_d = 0.0 if lam_lo is None else float(lam_lo[i]) / scale[i]  # per unit of the variable
+        up_d = 0.0 if lam_up is None else float(lam_up[i]) / scale[i]
+        side = "lower" if abs(zv[i] - lower[i]) < 1e-6 else "upper" if abs(zv[i] - upper[i]) < 1e-6 else None
+        bounds[path] = (lo_d * to_units, up_d * to_units, side)
+
+    min_clear, moment_hist, clear_hist = [], [], []
+    for sg in grids:
+        per = {}
+        hist = {}
+        ts = []
+        for ph_i, grid in enumerate(sg.grids):
+            ts += [float(val(tk)) for _, tk, _ in grid.points()]
+        ts = np.array(ts)
+        G = np.concatenate([np.asarray(val(Gp), dtype=float).reshape(-1, len(labels))
+                            for Gp in sg.clearance])
+        for crit in spec.criteria:
+            cols = [i for i, lab in enumerate(labels) if lab[0] == crit]
+            per[crit] = float(G[:, cols].min())
+            hist[crit] = (ts, G[:, cols].min(axis=1))
+        min_clear.append(per)
+        clear_hist.append(hist)
+        Ms = np.array([np.linalg.norm(np.asarray(val(d), dtype=float)) * M_ref for d, _, _ in sg.moments])
+        moment_hist.append((ts, Ms))
+    return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
+                       variables, min_clear, sens * to_units, bounds, report,
+                       moment_hist, clear_hist)
+
+
+def _sensitivity_factor(kind, J, J_scale, M_ref):
+    """d(objective in its units)/d(scaled NLP objective J) at the optimum:
+    the peak and RMS moments are M_ref sqrt(J), the max-min clearance -J."""
+    if kind in ("core_moment_peak", "core_moment_rms"):
+        return M_ref / (2 * np.sqrt(max(J, 1e-300)))
+    if kind == "max_min_clearance":
+        return -1.0
+    return J_scale
+
+
+def _num(expr) -> float:
+    return float(ca.evalf(expr)) if isinstance(expr, (ca.MX, ca.SX)) else float(expr)
+
+
+def p_num_value(model, sg, path):
+    return float(sg.traj.p[model.index[path]])

@@ -1,0 +1,207 @@
+"""``designer.solve``: design optimisation, re-verified by simulation.
+
+1. Start from the problem's own values (or each variable's ``initial``)
+   and simulate every scenario: the phase structure and the initial guess.
+2. Solve the collocation NLP (:mod:`designer.design.nlp`) with IPOPT.
+3. Write the optimum into the problem (``design.toml``) and re-simulate
+   every scenario with the exact criteria. A margin violated by more than
+   1 mm refines the mesh (doubles the intervals) and solves again, up to
+   ``transcription.max_refinements`` times; a design that still fails is
+   reported as not verified — never as a silent success.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from designer import scenarios as scenario_mod
+from designer.design.nlp import NLPSolution, solve_nlp
+from designer.model.parameters import editable_data, set_path
+from designer.problem import problem_from_dict
+
+VERIFY_TOL = 1e-3  # m: the re-simulation may fall below the margin by this much
+
+
+@dataclass
+class DesignResult:
+    """A solved design with its verification.
+
+    Attributes
+    ----------
+    problem : Problem
+        The design problem as given.
+    optimum : Problem
+        The problem with the optimal values filled in (``design.toml``).
+    nlp : NLPSolution
+    verification : list of SimulationResult
+        One forward simulation of the optimum per scenario.
+    start : list of SimulationResult
+        The starting design simulated, per scenario.
+    summary : dict
+        The ``design.json`` document.
+    """
+
+    problem: object
+    optimum: object
+    nlp: NLPSolution
+    verification: list
+    start: list
+    scenarios: list
+    summary: dict
+    design_toml: str
+    history: list = field(default_factory=list)
+
+    def save(self, directory, figures: bool = True) -> list[Path]:
+        """Write design.json, design.toml and the figures."""
+        from designer.output import atomic_write_text, to_json
+
+        directory = Path(directory)
+        out = [atomic_write_text(directory / "design.json", to_json(self.summary)),
+               atomic_write_text(directory / "design.toml", self.design_toml)]
+        if figures:
+            from designer.plots.design import design_figures
+
+            out += design_figures(self, directory)
+        return out
+
+
+def design_toml(problem, variables: dict) -> str:
+    """The problem file with the design variables set to ``variables``,
+    keeping the user's comments and layout (tomlkit)."""
+    import tomlkit
+
+    try:
+        doc = tomlkit.parse(Path(problem.source).read_text(encoding="utf-8"))
+    except OSError:
+        doc = tomlkit.document()
+        doc.update(editable_data(problem))
+    for path, value in variables.items():
+        node = doc
+        parts = path.split(".")
+        for part in parts[:-1]:
+            node = node[int(part)] if part.isdigit() else node[part]
+        last = parts[-1]
+        if last.isdigit():
+            node[int(last)] = float(value)
+        else:
+            node[last] = float(value)
+    return tomlkit.dumps(doc)
+
+
+def _verify(optimum, scenarios, criteria):
+    import designer
+
+    data = editable_data(optimum)
+    data = set_path(data, "clearance.criteria",
+                    list(dict.fromkeys([*optimum.clearance.criteria, *criteria])))
+    checked = problem_from_dict(data, source=optimum.source)
+    return [designer.simulate(checked, values=values) for values in scenarios]
+
+
+def _min_clearances(result) -> dict:
+    out = {}
+    for entry in result.summary["strapons"]:
+        if not entry["separating"]:
+            continue
+        for name, value in entry["min_clearance"].items():
+            out[name] = min(out.get(name, np.inf), value)
+    return out
+
+
+def solve(problem, *, verbose: bool = False) -> DesignResult:
+    """Solve the problem's ``[design]`` and verify the optimum.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+        A problem with a ``[design]`` section.
+    verbose : bool
+        Print IPOPT's iterations.
+
+    Returns
+    -------
+    DesignResult
+        ``result.summary["status"]`` is "optimal", "infeasible" or "failed";
+        ``result.summary["verified"]`` is true only when every scenario's
+        re-simulation keeps every margin (to 1 mm).
+    """
+    spec = problem.design
+    if spec is None:
+        raise ValueError(f"{problem.source}: no [design] section to solve")
+    from designer.model.parameters import numeric_leaves, problem_data
+
+    leaves = numeric_leaves(problem_data(problem))
+    start = {v.path: (v.initial if v.initial is not None else leaves[v.path]) for v in spec.variables}
+    scenarios = scenario_mod.expand(problem)
+    margin = spec.margin if spec.margin is not None else problem.clearance.margin
+    intervals = spec.transcription.intervals
+    import designer
+
+    start_sims = [designer.simulate(problem, values={**start, **values}, estimate_error=False)
+                  for values in scenarios]
+    history = []
+    warm = None
+    for attempt in range(spec.transcription.max_refinements + 1):
+        sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm)
+        data = editable_data(problem)
+        for path, value in sol.variables.items():
+            data = set_path(data, path, value)
+        optimum = problem_from_dict(data, source=problem.source)
+        verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
+        worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
+                    default=-np.inf)
+        verified = sol.status == "optimal" and worst >= margin - VERIFY_TOL
+        history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
+                        "objective": sol.objective, "worst_clearance_sim": worst})
+        if verified or sol.status != "optimal":
+            break
+        intervals *= 2
+        warm = sol.variables
+    summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    text = design_toml(problem, sol.variables)
+    return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
+                        text, history)
+
+
+def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified, margin,
+             history) -> dict:
+    scen = []
+    for i, values in enumerate(scenarios):
+        entry = {"values": values, "min_clearance_nlp": sol.min_clearance[i]}
+        if verification:
+            sim = _min_clearances(verification[i])
+            entry["min_clearance_sim"] = {c: sim[c] for c in spec.criteria}
+            entry["margin_kept_sim"] = bool(min(sim[c] for c in spec.criteria) >= margin - VERIFY_TOL)
+            entry["peak_core_moment_sim"] = verification[i].summary["core"][
+                "peak_disturbance_moment_magnitude"]
+        scen.append(entry)
+    bounds = {}
+    for path, (lo, up, side) in sol.bound_multipliers.items():
+        bounds[path] = {"active": side, "multiplier_lower": lo, "multiplier_upper": up}
+    return {
+        "problem": problem.name,
+        "status": sol.status,
+        "verified": bool(verified),
+        "objective": {"name": spec.objective, "value": sol.objective,
+                      "scenario": spec.objective_scenario},
+        "variables": sol.variables,
+        "bounds": {v.path: [v.lower, v.upper] for v in spec.variables},
+        "margin": margin,
+        "criteria": list(spec.criteria),
+        "scenarios": scen,
+        "sensitivity": {
+            "objective_per_margin": sol.margin_sensitivity,
+            "bounds": bounds,
+            "active_clearance": sol.constraint_report,
+        },
+        "solver": {"name": "ipopt", "return_status": sol.ipopt_status,
+                   "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
+                   "transcription": {"scheme": spec.transcription.scheme,
+                                     "degree": spec.transcription.degree,
+                                     "intervals": history[-1]["intervals"]}},
+        "mesh_history": history,
+    }

@@ -1,0 +1,55 @@
+"""The ``[design]`` section of a problem file (see docs/design.md)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
+              "max_min_clearance")
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class DesignVariable(_Model):
+    """``[[design.variables]]``: a numeric key path the optimiser chooses."""
+
+    path: Annotated[str, Field(min_length=1)]
+    lower: float
+    upper: float
+    initial: float | None = None
+    scale: Annotated[float, Field(gt=0)] | None = None
+
+
+class DesignConstraints(_Model):
+    """``[design.constraints]``: optional constraints beyond clearance."""
+
+    final_radial_gap: float | None = None   # m, surface gap to the core at the window's end
+    max_final_rate: Annotated[float, Field(gt=0)] | None = None  # rad/s, each body rate at the end
+    max_core_moment: Annotated[float, Field(gt=0)] | None = None  # N m, mechanism moment on the core
+
+
+class Transcription(_Model):
+    """``[design.transcription]``: the collocation scheme."""
+
+    scheme: Literal["legendre", "radau"] = "legendre"
+    degree: Annotated[int, Field(strict=True, ge=1, le=9)] = 3
+    intervals: Annotated[int, Field(strict=True, ge=2)] = 30
+    max_refinements: Annotated[int, Field(strict=True, ge=0)] = 2
+
+
+class Design(_Model):
+    """``[design]``: objective, variables, constraints, transcription."""
+
+    objective: Literal["core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
+                       "max_min_clearance"]
+    objective_scenario: Literal["worst", "nominal"] = "worst"
+    criteria: list[Literal["zone", "tips", "projection"]] = Field(default_factory=lambda: ["zone"],
+                                                                 min_length=1)
+    margin: Annotated[float, Field(ge=0)] | None = None
+    variables: list[DesignVariable] = Field(min_length=1)
+    constraints: DesignConstraints = DesignConstraints()
+    transcription: Transcription = Transcription()
