@@ -1,4 +1,4 @@
-"""Command line: ``designer check | simulate`` (SPEC section 5).
+"""Command line: ``designer check | simulate | solve`` (SPEC section 5).
 
 Only parses arguments and calls the public functions a notebook user
 would call. Exit codes: 0 ran (a collision is a result), 2 invalid problem
@@ -29,7 +29,36 @@ def _parser() -> argparse.ArgumentParser:
                      help="output folder (default results/<problem name>/)")
     sim.add_argument("--json", action="store_true", help="print summary.json to standard output")
     sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+
+    sol = sub.add_parser("solve", help="design optimisation and re-verification")
+    sol.add_argument("file", type=Path)
+    sol.add_argument("--out", type=Path, default=None,
+                     help="output folder (default results/<problem name>/)")
+    sol.add_argument("--json", action="store_true", help="print design.json to standard output")
+    sol.add_argument("--no-figures", action="store_true", help="skip the figures")
+    sol.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
     return parser
+
+
+def _print_design(summary: dict, out: Path) -> None:
+    obj = summary["objective"]
+    print(f"{summary['problem']}: {summary['status'].upper()}, "
+          f"{'verified' if summary['verified'] else 'NOT VERIFIED'} by simulation")
+    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}")
+    for path, value in summary["variables"].items():
+        lo, hi = summary["bounds"][path]
+        side = summary["sensitivity"]["bounds"][path]["active"]
+        print(f"  {path:<40} {value:>12.6g}   [{lo:g}, {hi:g}]" + (f"  at {side} bound" if side else ""))
+    print(f"  margin {summary['margin']:g} m; d(objective)/d(margin) = "
+          f"{summary['sensitivity']['objective_per_margin']:.4g}")
+    for sc in summary["scenarios"]:
+        nlp = ", ".join(f"{k} {v:.4f}" for k, v in sc["min_clearance_nlp"].items())
+        sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
+        print(f"  scenario {sc['values'] or 'nominal'}: min clearance NLP {nlp} m, simulation {sim} m")
+    s = summary["solver"]
+    print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations, {s['wall_time_s']:.2f} s, "
+          f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
+    print(f"  written to {out}/")
 
 
 def _print_simulation(summary: dict, out: Path) -> None:
@@ -75,6 +104,22 @@ def main(argv: list[str] | None = None) -> int:
                 sys.stdout.write(to_json(result.summary))
             else:
                 _print_simulation(result.summary, out)
+            return 0
+        if args.command == "solve":
+            result = designer.solve(problem, verbose=args.verbose)
+            out = args.out if args.out is not None else Path("results") / problem.name
+            result.save(out, figures=not args.no_figures)
+            if args.json:
+                from designer.output import to_json
+
+                sys.stdout.write(to_json(result.summary))
+            else:
+                _print_design(result.summary, out)
+            if result.summary["status"] != "optimal" or not result.summary["verified"]:
+                print(f"error: the design is {result.summary['status']} and "
+                      f"{'verified' if result.summary['verified'] else 'not verified'}; "
+                      "see design.json", file=sys.stderr)
+                return 1
             return 0
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)

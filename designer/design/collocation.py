@@ -61,86 +61,93 @@ class Scheme:
 
 @dataclass
 class PhaseGrid:
-    """The symbols of one transcribed phase.
+    """The symbols of one transcribed phase, every point as a column.
 
     Attributes
     ----------
-    X : list of list of MX
-        ``X[k][j]`` state at point j of interval k (j = 0 the start).
-    t : list of list of MX
-        Times [s] of those points.
-    weights : list of list of MX
-        Quadrature weights [s] of the points (for integrals over the phase).
-    x_end : MX
+    X : MX (nx, M)
+        States at all points: each interval's start and its collocation
+        points, interval by interval.
+    t : MX (1, M)
+        Their times [s].
+    w : MX (1, M)
+        Quadrature weights [s] (integrals over the phase: ``sum(w * f)``).
+    x_end : MX (nx, 1)
         State at the phase's end.
     """
 
-    X: list
-    t: list
-    weights: list
+    X: ca.MX
+    t: ca.MX
+    w: ca.MX
     x_end: ca.MX
 
-    def points(self):
-        """(state, time, weight) at every point, interval starts included
-        (their weight is zero for Legendre points)."""
-        for Xk, tk, wk in zip(self.X, self.t, self.weights):
-            yield from zip(Xk, tk, wk)
+    @property
+    def size(self) -> int:
+        return self.X.shape[1]
 
 
-def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs, x_start, t_start, duration,
-                     intervals: int, guess=None, span=None, x_scale=None) -> PhaseGrid:
+def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs: ca.Function, p, x_start, t_start,
+                     duration, intervals: int, guess=None, span=None, x_scale=None) -> PhaseGrid:
     """Add one phase's collocation variables and equations to ``opti``.
+
+    The right-hand side is evaluated at all collocation points by one
+    mapped call, so the NLP's derivatives come from the small model
+    function, not from an expanded graph of every point.
 
     Parameters
     ----------
-    rhs : callable
-        ``rhs(x, t) -> dx/dt`` in this phase's mode (MX in, MX out).
+    rhs : casadi.Function
+        ``rhs(x, t, p) -> dx/dt`` in this phase's mode.
+    p : MX
+        Parameter vector (design variables inside).
     x_start : MX
         State at the phase's start (a previous phase's end, or a jump of it).
     t_start, duration : MX or float
-        Start time and duration [s] of the phase (free or fixed).
+        Start time and duration [s] of the phase.
     intervals : int
         Number of equal intervals.
     guess : callable, optional
-        ``guess(t) -> x`` (numbers, t an array of times [s]) for the
-        initial values, with ``span`` = (start, duration) of the phase in
-        that guess.
+        ``guess(t) -> x`` (numbers, t an array of times [s], rows of
+        states) for the initial values, with ``span`` = (start, duration)
+        of the phase in that guess.
     x_scale : ndarray, optional
         Typical magnitude of each state (the variables are scaled by it).
     """
     d = len(scheme.tau) - 1
+    N = intervals
     nx = x_start.shape[0]
-    scale = np.ones(nx) if x_scale is None else np.asarray(x_scale)
-    h = duration / intervals
+    S = ca.DM(np.ones(nx) if x_scale is None else np.asarray(x_scale, dtype=float))
+    h = duration / N
+    Zc = opti.variable(nx, N * d)
+    Xc = ca.repmat(S, 1, N * d) * Zc
+    starts = [x_start]
+    if N > 1:
+        Zs = opti.variable(nx, N - 1)
+        Xs = ca.repmat(S, 1, N - 1) * Zs
+        starts += [Xs[:, k] for k in range(N - 1)]
+    offsets = np.array([[k + scheme.tau[j] for j in range(1, d + 1)] for k in range(N)]).ravel()
+    Tc = t_start + h * ca.DM(offsets).T
+    F = rhs.map(N * d)(Xc, Tc, ca.repmat(p, 1, N * d))
+    C = ca.DM(scheme.C[:, 1:])
+    Dv = ca.DM(scheme.D)
+    defects, gaps, cols, times, weights = [], [], [], [], []
+    for k in range(N):
+        P = ca.horzcat(starts[k], Xc[:, k * d:(k + 1) * d])
+        defects.append(h * F[:, k * d:(k + 1) * d] - ca.mtimes(P, C))
+        x_end = ca.mtimes(P, Dv)
+        if k < N - 1:
+            gaps.append(starts[k + 1] - x_end)
+        cols.append(P)
+        times.append(t_start + h * (k + ca.DM(scheme.tau).T))
+        weights.append(h * ca.DM(scheme.B).T)
+    opti.subject_to(ca.vec(ca.horzcat(*defects) / ca.repmat(S, 1, N * d)) == 0)
+    if gaps:
+        opti.subject_to(ca.vec(ca.horzcat(*gaps) / ca.repmat(S, 1, N - 1)) == 0)
     if guess is not None:
         g0, gT = span
-        times = g0 + gT * (np.arange(intervals)[:, None] + scheme.tau[None, :]) / intervals
-        guesses = guess(times.ravel()).reshape(intervals, d + 1, nx)
-    X, T, W = [], [], []
-    xk = x_start
-    for k in range(intervals):
-        t0 = t_start + k * h
-        pts = [xk]
-        for j in range(1, d + 1):
-            z = opti.variable(nx)
-            xj = scale * z
-            if guess is not None:
-                opti.set_initial(z, guesses[k, j] / scale)
-            pts.append(xj)
-        times = [t0 + scheme.tau[j] * h for j in range(d + 1)]
-        for j in range(1, d + 1):
-            xp = sum(scheme.C[r, j] * pts[r] for r in range(d + 1))
-            opti.subject_to((h * rhs(pts[j], times[j]) - xp) / scale == 0)
-        x_end = sum(scheme.D[r] * pts[r] for r in range(d + 1))
-        X.append(pts)
-        T.append(times)
-        W.append([scheme.B[j] * h for j in range(d + 1)])
-        if k < intervals - 1:
-            z = opti.variable(nx)
-            xk = scale * z
-            if guess is not None:
-                opti.set_initial(z, guesses[k + 1, 0] / scale)
-            opti.subject_to((xk - x_end) / scale == 0)
-        else:
-            xk = x_end
-    return PhaseGrid(X, T, W, xk)
+        tc = g0 + gT * offsets / N
+        opti.set_initial(Zc, (guess(tc) / np.asarray(S).ravel()).T)
+        if N > 1:
+            ts = g0 + gT * np.arange(1, N) / N
+            opti.set_initial(Zs, (guess(ts) / np.asarray(S).ravel()).T)
+    return PhaseGrid(ca.horzcat(*cols), ca.horzcat(*times), ca.horzcat(*weights), x_end)

@@ -58,6 +58,7 @@ class NLPSolution:
     constraint_report: list
     moment_history: list  # per scenario: (t, |M|) at the points
     clearance_history: list  # per scenario: criterion -> (t, min g)
+    states: list  # per scenario: (t (M,), x (M, nx)) at every collocation point
 
 
 def _objective_value(kind, J, M_ref):
@@ -162,7 +163,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         grids.append(ScenarioGrid(values, p_sym, phases_of(traj)))
         grids[-1].traj = traj
 
-    objective_points = []
+    fixed = _ModeFunctions(fns)
     for sg in grids:
         traj = sg.traj
         x_all = traj.states(traj.samples)[0]
@@ -173,7 +174,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         x = ca.DM(model.initial_state())
         first = sg.phases[0].mode
         impulsive = 1.0 if model.mechanism != "black_box" or \
-            float(p_num_value(model, sg, "mechanism.duration")) == 0 else 0.0
+            float(traj.p[model.index["mechanism.duration"]]) == 0 else 0.0
         for j in range(1, model.n + 1):
             if first[model.modes.released(j)] and j in model.separating:
                 x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
@@ -187,42 +188,38 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             opti.subject_to(T >= 0)
             sg.durations.append(Tph)
             N = max(2, int(round(intervals * dur0 / total)))
-            rhs = lambda xx, tt, mode=mode: fns["rhs"](xx, tt, p_sym, mode)  # noqa: E731
             guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
-            grid = transcribe_phase(opti, scheme, rhs, x, t0, Tph, N, guess=guess,
-                                    span=(ph.start, dur0), x_scale=x_scale)
+            grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
+                                    guess=guess, span=(ph.start, dur0), x_scale=x_scale)
             sg.grids.append(grid)
-            gs = []
-            for xk, tk, wk in grid.points():
-                g = smooth_fn(xk, tk, p_sym, mode)
-                gs.append(g)
-                d = fns["disturbance"](xk, tk, p_sym, mode)[3:6] / M_ref
-                sg.moments.append((d, wk, tk))
-                # the mode sequence holds: springs keep the sign of their phase
-                if model.springs:
-                    delta = fns["deflection"](xk, tk, p_sym, mode)
-                    for j in model.separating:
-                        if not mode[model.modes.released(j)]:
-                            continue
-                        for k in range(len(model.springs)):
-                            i = (j - 1) * len(model.springs) + k
-                            on = mode[model.modes.contact(j, k)]
-                            opti.subject_to((delta[i] if on else -delta[i]) >= 0)
-            G = ca.vertcat(*gs)
-            con = G >= m_par
+            M = grid.size
+            P = ca.repmat(p_sym, 1, M)
+            G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)
+            con = ca.vec(G) >= m_par
             opti.subject_to(con)
             sg.margin_constraints.append(con)
             sg.clearance.append(G)
+            dist = fixed.get("disturbance", mode).map(M)(grid.X, grid.t, P)[3:6, :] / M_ref
+            sg.moments.append((dist, grid.w, grid.t))
+            # the mode sequence holds: springs keep the sign of their phase
+            if model.springs:
+                delta = fixed.get("deflection", mode).map(M)(grid.X, grid.t, P)
+                for j in model.separating:
+                    if not mode[model.modes.released(j)]:
+                        continue
+                    for k in range(len(model.springs)):
+                        i = (j - 1) * len(model.springs) + k
+                        on = mode[model.modes.contact(j, k)]
+                        opti.subject_to(((delta[i, :] if on else -delta[i, :])).T >= 0)
             t_end = t0 + Tph
             x_end = grid.x_end
             if ph.boundary is not None:
-                nxt = sg.phases[n_ph + 1].mode
                 for ev in ph.boundary.time_events:
                     opti.subject_to(t_end == event_time(model, p_sym, ev))
                 if ph.boundary.springs:
                     j, k = ph.boundary.springs[0]
-                    delta = fns["deflection"](x_end, t_end, p_sym, mode)
-                    opti.subject_to(delta[(j - 1) * len(model.springs) + k] == 0)
+                    dl = fns["deflection"](x_end, t_end, p_sym, mode)
+                    opti.subject_to(dl[(j - 1) * len(model.springs) + k] == 0)
                 for j in ph.boundary.releases:
                     x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
             x, t0 = x_end, t_end
@@ -248,13 +245,13 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         opti.set_initial(gamma, 1.0)
         for sg in use:
             for d, _, _ in sg.moments:
-                opti.subject_to(ca.dot(d, d) <= gamma)
+                opti.subject_to(ca.sum1(d**2).T <= gamma)
         J, J_scale = gamma, 1.0
     elif kind == "core_moment_rms":
         eta = opti.variable()
         opti.set_initial(eta, 1.0)
         for sg in use:
-            ms = sum(w * ca.dot(d, d) for d, w, _ in sg.moments) / (sg.t_end)
+            ms = sum(ca.dot(w.T, ca.sum1(d**2).T) for d, w, _ in sg.moments) / sg.t_end
             opti.subject_to(ms <= eta)
         J, J_scale = eta, 1.0
     else:  # max_min_clearance
@@ -262,7 +259,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         opti.set_initial(zmin, margin)
         for sg in use:
             for G in sg.clearance:
-                opti.subject_to(G >= zmin)
+                opti.subject_to(ca.vec(G) >= zmin)
         J, J_scale = -zmin, 1.0
     opti.minimize(J)
 
@@ -282,7 +279,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         if c.max_core_moment is not None:
             cap = (c.max_core_moment / M_ref) ** 2
             for d, _, _ in sg.moments:
-                opti.subject_to(ca.dot(d, d) <= cap)
+                opti.subject_to(ca.sum1(d**2).T <= cap)
 
     ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
              "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes"}
@@ -328,7 +325,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             if lam is None:
                 continue
             sens += float(np.sum(lam))
-            G = np.atleast_1d(np.asarray(val(sg.clearance[ph_i]), dtype=float))
+            G = np.atleast_1d(val(ca.vec(sg.clearance[ph_i])))
             active = int(np.sum(G - margin < 1e-6))
             if active:
                 report.append({"constraint": "clearance >= margin", "scenario": s_i, "phase": ph_i,
@@ -341,15 +338,12 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         side = "lower" if abs(zv[i] - lower[i]) < 1e-6 else "upper" if abs(zv[i] - upper[i]) < 1e-6 else None
         bounds[path] = (lo_d * to_units, up_d * to_units, side)
 
-    min_clear, moment_hist, clear_hist = [], [], []
+    min_clear, moment_hist, clear_hist, states = [], [], [], []
     for sg in grids:
         per = {}
         hist = {}
-        ts = []
-        for ph_i, grid in enumerate(sg.grids):
-            ts += [float(val(tk)) for _, tk, _ in grid.points()]
-        ts = np.array(ts)
-        G = np.concatenate([np.asarray(val(Gp), dtype=float).reshape(-1, len(labels))
+        ts = np.concatenate([np.atleast_1d(val(grid.t)) for grid in sg.grids])
+        G = np.concatenate([np.atleast_1d(val(ca.vec(Gp))).reshape(-1, len(labels))
                             for Gp in sg.clearance])
         for crit in spec.criteria:
             cols = [i for i, lab in enumerate(labels) if lab[0] == crit]
@@ -357,11 +351,34 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             hist[crit] = (ts, G[:, cols].min(axis=1))
         min_clear.append(per)
         clear_hist.append(hist)
-        Ms = np.array([np.linalg.norm(np.asarray(val(d), dtype=float)) * M_ref for d, _, _ in sg.moments])
+        Ms = np.concatenate([np.linalg.norm(np.atleast_1d(val(ca.vec(d))).reshape(-1, 3), axis=1)
+                             for d, _, _ in sg.moments]) * M_ref
         moment_hist.append((ts, Ms))
+        X = np.concatenate([np.atleast_1d(val(ca.vec(grid.X))).reshape(-1, model.nx)
+                            for grid in sg.grids])
+        states.append((ts, X))
     return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
                        variables, min_clear, sens * to_units, bounds, report,
-                       moment_hist, clear_hist)
+                       moment_hist, clear_hist, states)
+
+
+class _ModeFunctions:
+    """Model functions with the mode fixed (its zeros and ones folded away),
+    ``(x, t, p) -> ...``, built once per (function, mode)."""
+
+    def __init__(self, functions):
+        self.functions = functions
+        self.cache = {}
+
+    def get(self, name: str, mode, function=None) -> ca.Function:
+        key = (name, tuple(np.asarray(mode, dtype=int)))
+        if key not in self.cache:
+            f = function if function is not None else self.functions[name]
+            x = ca.SX.sym("x", f.size1_in(0))
+            t = ca.SX.sym("t")
+            p = ca.SX.sym("p", f.size1_in(2))
+            self.cache[key] = ca.Function(f"{name}_mode", [x, t, p], [f(x, t, p, ca.DM(mode))])
+        return self.cache[key]
 
 
 def _sensitivity_factor(kind, J, J_scale, M_ref):
@@ -378,5 +395,3 @@ def _num(expr) -> float:
     return float(ca.evalf(expr)) if isinstance(expr, (ca.MX, ca.SX)) else float(expr)
 
 
-def p_num_value(model, sg, path):
-    return float(sg.traj.p[model.index[path]])

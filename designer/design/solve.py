@@ -182,9 +182,17 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
     bounds = {}
     for path, (lo, up, side) in sol.bound_multipliers.items():
         bounds[path] = {"active": side, "multiplier_lower": lo, "multiplier_upper": up}
+    violated = []
+    if sol.status != "optimal":
+        for i, per in enumerate(sol.min_clearance):
+            for crit, value in per.items():
+                if value < margin - 1e-6:
+                    violated.append({"constraint": f"{crit} clearance >= margin {margin:g} m",
+                                     "scenario": scenarios[i], "least_value_m": value})
     return {
         "problem": problem.name,
         "status": sol.status,
+        "violated": violated,
         "verified": bool(verified),
         "objective": {"name": spec.objective, "value": sol.objective,
                       "scenario": spec.objective_scenario},
