@@ -1,0 +1,125 @@
+"""The collocation designer against the forward simulator and brute force.
+
+The test problem: Configuration A (Example 1), tail-off thrust 35 kN, one
+design variable — the bottom thruster's level — chosen for the least total
+impulse keeping a 0.05 m zone margin. Its optimum is the smallest level
+whose simulated minimum clearance is exactly the margin, which a bisection
+of forward simulations finds independently.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import designer
+from tests.conftest import variant
+
+MARGIN = 0.05
+DESIGN = {
+    "objective": "total_impulse",
+    "criteria": ["zone"],
+    "margin": MARGIN,
+    "variables": [{"path": "mechanism.thrusters.1.thrust", "lower": 0.0, "upper": 2.0e4,
+                   "initial": 6.0e3, "scale": 1.0e4}],
+    "transcription": {"intervals": 16, "degree": 3},
+}
+
+
+def one_variable(**changes):
+    design = {**DESIGN, **changes}
+    return variant("config-a-example1-case1", {"design": design, "clearance.criteria": ["zone"],
+                                               "clearance.tips": None})
+
+
+@pytest.fixture(scope="module")
+def solved():
+    return designer.solve(one_variable())
+
+
+def _min_zone(thrust):
+    r = designer.simulate(one_variable(), values={"mechanism.thrusters.1.thrust": thrust},
+                          estimate_error=False)
+    return min(e["min_clearance"]["zone"] for e in r.summary["strapons"])
+
+
+def test_optimum_matches_brute_force(solved):
+    """The optimum is where the simulated minimum clearance reaches the
+    margin (impulse grows with the level, clearance falls as it drops).
+    The NLP keeps the margin at its collocation points only, so it may sit
+    a hair below the continuous-time threshold: with 16 intervals of degree
+    3 by 0.3 N of 5 kN; 1 N is allowed (2e-4 relative)."""
+    s = solved.summary
+    assert s["status"] == "optimal" and s["verified"]
+    t_nlp = s["variables"]["mechanism.thrusters.1.thrust"]
+    t_true = brentq(lambda T: _min_zone(T) - MARGIN, 4.0e3, t_nlp * 1.2, xtol=1e-6)
+    assert t_nlp == pytest.approx(t_true, abs=1.0)
+    impulse = 2 * (4.0e3 + t_nlp) * 1.5  # two strap-ons, both thrusters, 1.5 s
+    assert s["objective"]["value"] == pytest.approx(impulse, rel=1e-9)
+
+
+def test_collocation_states_agree_with_simulation(solved):
+    """The NLP's states at every collocation point agree with the forward
+    simulation of the optimum to 1e-4 m (positions) — the transcription and
+    the simulator integrate the same model."""
+    t, X = solved.nlp.states[0]
+    traj = solved.verification[0].trajectory_solution
+    x_sim, _ = traj.states(np.clip(t, 0, traj.end))
+    model = traj.model
+    cols = [0, 1, 2] + [c for j in range(1, model.n + 1)
+                        for c in range(model.strapon_slice(j).start, model.strapon_slice(j).start + 3)]
+    assert np.abs(X[:, cols] - x_sim[:, cols]).max() <= 1e-4
+    # and the NLP's least clearance is the simulation's, to the same order
+    s = solved.summary["scenarios"][0]
+    assert s["min_clearance_nlp"]["zone"] == pytest.approx(s["min_clearance_sim"]["zone"], abs=1e-4)
+
+
+def test_other_starting_points_reach_the_same_optimum(solved):
+    """Starting from either side of the optimum gives the same objective
+    to 1e-6 relative."""
+    J = solved.summary["objective"]["value"]
+    for start in (4.5e3, 12.0e3):
+        v = [{**DESIGN["variables"][0], "initial": start}]
+        other = designer.solve(one_variable(variables=v)).summary
+        assert other["status"] == "optimal"
+        assert other["objective"]["value"] == pytest.approx(J, rel=1e-6)
+
+
+def test_margin_multiplier_matches_finite_differences(solved):
+    """d(objective)/d(margin) from the NLP's multipliers agrees with central
+    differences of re-solved optima at margin ± 2 mm (to 2 %: the optimum's
+    curvature in the margin and the mesh both enter the difference)."""
+    eps = 2e-3
+    J = [designer.solve(one_variable(margin=MARGIN + s * eps)).summary["objective"]["value"]
+         for s in (-1, 1)]
+    fd = (J[1] - J[0]) / (2 * eps)
+    assert solved.summary["sensitivity"]["objective_per_margin"] == pytest.approx(fd, rel=0.02)
+
+
+def test_infeasible_margin_is_reported(tmp_path):
+    """A margin above the gap the strap-ons start with (0.1 m) cannot be
+    met: IPOPT says infeasible, the report says which constraint, and the
+    command exits with 1."""
+    r = designer.solve(one_variable(margin=0.15))
+    s = r.summary
+    assert s["status"] == "infeasible" and not s["verified"]
+    assert s["violated"] and "zone clearance >= margin" in s["violated"][0]["constraint"]
+    from tests.test_problem_validation import to_toml
+
+    path = tmp_path / "infeasible.toml"
+    import tomllib
+
+    with open("problems/config-a-example1-case1.toml", "rb") as fh:
+        base = tomllib.load(fh)
+    base["clearance"] = {"criteria": ["zone"], "margin": 0.0}
+    base["design"] = {**DESIGN, "margin": 0.15}
+    path.write_text(to_toml(base))
+    run = subprocess.run([sys.executable, "-m", "designer", "solve", str(path), "--out",
+                          str(tmp_path / "out"), "--no-figures"], capture_output=True, text=True)
+    assert run.returncode == 1
+    assert "infeasible" in run.stderr
+    assert (tmp_path / "out" / "design.json").exists()
