@@ -13,8 +13,9 @@ Boosters"; the product contract is SPEC.md.
 from designer.errors import ProblemError, SolverError
 from designer.problem import Problem, load_problem, problem_from_dict
 from designer.design.solve import DesignResult, solve
+from designer.envelope import EnvelopeResult, envelope
 from designer.simulate import SimulationResult, simulate
 
-__all__ = ["DesignResult", "Problem", "ProblemError", "SimulationResult", "SolverError",
-           "load_problem", "problem_from_dict", "simulate", "solve"]
+__all__ = ["DesignResult", "EnvelopeResult", "Problem", "ProblemError", "SimulationResult",
+           "SolverError", "envelope", "load_problem", "problem_from_dict", "simulate", "solve"]
 __version__ = "0.1.0"

@@ -1,4 +1,4 @@
-"""Command line: ``designer check | simulate | solve`` (SPEC section 5).
+"""Command line: ``designer check | simulate | solve | envelope`` (SPEC section 5).
 
 Only parses arguments and calls the public functions a notebook user
 would call. Exit codes: 0 ran (a collision is a result), 2 invalid problem
@@ -37,7 +37,49 @@ def _parser() -> argparse.ArgumentParser:
     sol.add_argument("--json", action="store_true", help="print design.json to standard output")
     sol.add_argument("--no-figures", action="store_true", help="skip the figures")
     sol.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
+
+    env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
+                                          "verified tolerance box and ellipse)")
+    env.add_argument("file", type=Path)
+    env.add_argument("--out", type=Path, default=None,
+                     help="output folder (default results/<problem name>/); holds the "
+                          "checkpoint of an interrupted sweep")
+    env.add_argument("--json", action="store_true", help="print envelope.json to standard output")
+    env.add_argument("--no-figures", action="store_true", help="skip the figures")
+    env.add_argument("--threads", type=int, default=2, help="cores of the batch evaluator (default 2)")
+    env.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+def _print_envelope(doc: dict, out: Path) -> None:
+    axes = doc["axes"]
+    print(f"{doc['problem']}: envelope over {axes[0]['path']} x {axes[1]['path']} "
+          f"({len(axes[0]['values'])} x {len(axes[1]['values'])} points, "
+          f"{len(doc['scenarios'])} scenarios, {doc['cases']} cases; criteria "
+          f"{', '.join(doc['criteria'])}; margin {doc['margin']:g} m)")
+    for sc in doc["scenarios"]:
+        print(f"  {sc['label']:<40} safe {100 * sc['safe_fraction']:5.1f} % of the grid")
+    print(f"  {'safe in every scenario':<40} safe {100 * doc['common_safe_fraction']:5.1f} %")
+    spec = doc["specification"]
+    if spec.get("status", "ok") != "ok" or "box" not in spec:
+        print(f"  specification: {spec.get('status')}")
+    else:
+        box, ell = spec["box"], spec["ellipse"]
+        for k, ax in enumerate(axes):
+            print(f"  box: {ax['path']} = {box['center'][k]:.6g} +/- {box['half_width'][k]:.4g}")
+        print(f"  ellipse: centre ({ell['center'][0]:.6g}, {ell['center'][1]:.6g}), "
+              f"half-extent +/- {ell['half_extent'][0]:.4g}, +/- {ell['half_extent'][1]:.4g}")
+        for name in ("box", "ellipse"):
+            v = spec["verification"][name]
+            print(f"  {name} {'VERIFIED' if v['verified'] else 'NOT VERIFIED'}: worst clearance "
+                  f"{v['worst_clearance']:.4f} m at {v['simulations']} re-simulated boundary points, "
+                  f"{v['worst_interior_batch']:.4f} m inside (batch)"
+                  + (f"; shrunk to {v['scale']:.3g} of the optimum" if v["shrink_steps"] else ""))
+    t = doc["timing_s"]
+    print(f"  batch step {doc['batch']['max_step_s']:g} s; sweep {t['sweep']:.2f} s, boundaries "
+          f"{t['boundaries']:.2f} s, specification {t['specification_and_verification']:.2f} s, "
+          f"total {t['total']:.2f} s")
+    print(f"  written to {out}/")
 
 
 def _print_design(summary: dict, out: Path) -> None:
@@ -120,6 +162,16 @@ def main(argv: list[str] | None = None) -> int:
                       f"{'verified' if result.summary['verified'] else 'not verified'}; "
                       "see design.json", file=sys.stderr)
                 return 1
+            return 0
+        if args.command == "envelope":
+            out = args.out if args.out is not None else Path("results") / problem.name
+            result = designer.envelope(problem, checkpoint=out, threads=args.threads,
+                                       progress=False if args.no_progress else None)
+            result.save(out, figures=not args.no_figures)
+            if args.json:
+                sys.stdout.write(result.json())
+            else:
+                _print_envelope(result.document, out)
             return 0
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)

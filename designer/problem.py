@@ -29,9 +29,11 @@ from pydantic import (
     PlainValidator,
     PrivateAttr,
     ValidationError,
+    model_validator,
 )
 
 from designer.design.spec import Design
+from designer.envelope_section import Envelope
 from designer.errors import ProblemError
 from designer.scenarios import Scenarios
 
@@ -139,6 +141,19 @@ class Strapons(_Model):
     forward_length: Positive
     aft_length: Positive
     thrust: StraponThrust = StraponThrust()
+    release_delay: list[NonNegative] | None = None
+    spring_force_factor: list[Positive] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _per_strapon_defaults(cls, data: Any) -> Any:
+        # per strap-on lists exist in every problem, so that a scenario or a
+        # dispersion can name one strap-on's entry (strapons.release_delay.2)
+        if isinstance(data, dict) and isinstance(data.get("count"), int) and data["count"] >= 1:
+            data = dict(data)
+            data.setdefault("release_delay", [0.0] * data["count"])
+            data.setdefault("spring_force_factor", [1.0] * data["count"])
+        return data
 
 
 class ForceTable(_Model):
@@ -228,6 +243,7 @@ class Problem(_Model):
     clearance: Clearance = Clearance()
     design: Design | None = None
     scenarios: Scenarios | None = None
+    envelope: Envelope | None = None
     _source: str = PrivateAttr(default="<dict>")
 
     # ------------------------------------------------------------------
@@ -443,6 +459,10 @@ def _check_semantics(p: Problem, raw: dict) -> None:
             fail("strapons.count",
                  f"{s.count} strap-ons of diameter {s.diameter:g} m on radius {s.radius:g} m "
                  f"overlap each other at t = 0 (centre spacing {spacing:.4g} m)")
+    for key in ("release_delay", "spring_force_factor"):
+        values = getattr(s, key)
+        if values is not None and len(values) != s.count:
+            fail(f"strapons.{key}", f"needs one value per strap-on ({s.count}), got {len(values)}")
     if s.separating != "all":
         if not s.separating:
             fail("strapons.separating", "names no strap-on; use \"all\" or numbers 1..count")
@@ -499,6 +519,9 @@ def _check_semantics(p: Problem, raw: dict) -> None:
     from designer import scenarios as _scenarios
 
     _scenarios.check(p, fail)
+    from designer import envelope_section as _envelope
+
+    _envelope.check(p, fail)
     if p.design is not None:
         _check_design(p, fail)
 
@@ -518,16 +541,19 @@ def _check_design(p: Problem, fail) -> None:
     seen = set()
     for i, v in enumerate(p.design.variables):
         base = f"design.variables[{i}]"
-        if v.path not in leaves:
-            close = difflib.get_close_matches(v.path, list(leaves), n=1, cutoff=0.7)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            fail(f"{base}.path", f"'{v.path}' is not a numeric key of this problem{hint}")
-        if v.path in seen:
-            fail(f"{base}.path", f"'{v.path}' is a design variable twice")
-        seen.add(v.path)
+        for path in v.paths:
+            if path not in leaves:
+                close = difflib.get_close_matches(path, list(leaves), n=1, cutoff=0.7)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                fail(f"{base}.path", f"'{path}' is not a numeric key of this problem{hint}")
+            if path in seen:
+                fail(f"{base}.path", f"'{path}' is set by two design variables")
+            seen.add(path)
+        if p.scenarios is not None and set(v.paths) & set(p.scenarios.values):
+            fail(f"{base}.path", "a design variable cannot also be a scenario key")
         if not v.lower < v.upper:
             fail(f"{base}.upper", f"must exceed lower ({v.upper:g} <= {v.lower:g})")
-        start = leaves[v.path] if v.initial is None else v.initial
+        start = leaves[v.name] if v.initial is None else v.initial
         if not v.lower <= start <= v.upper:
             fail(f"{base}.initial" if v.initial is not None else f"{base}.lower",
                  f"the starting value {start:g} lies outside [{v.lower:g}, {v.upper:g}]")

@@ -135,13 +135,15 @@ def event_time(model: SeparationModel, p, event):
     parameter vector ``p`` (numbers or CasADi symbols: one formula serves
     the simulator's schedule and the optimiser's phase boundaries).
 
-    Kinds: ``release`` (of strap-on j), ``ignition`` and ``cutoff`` (of
-    thruster k on strap-on j), ``black_box_end`` (strap-on j), ``table``
-    (node k of the core's attitude table).
+    Kinds: ``release`` (of strap-on j: the ring's release time plus its
+    own delay), ``ignition`` and ``cutoff`` (of thruster k on strap-on j),
+    ``black_box_end`` (strap-on j), ``table`` (node k of the core's
+    attitude table).
     """
     kind, j, k = event
     par = lambda path: p[model.index[path]]  # noqa: E731
-    release = par("strapons.release_time")
+    if j is not None:
+        release = par("strapons.release_time") + par(f"strapons.release_delay.{j - 1}")
     if kind == "release":
         return release
     if kind == "ignition":

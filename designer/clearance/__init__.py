@@ -8,9 +8,9 @@ turns them into numbers over a trajectory.
 
 from __future__ import annotations
 
-from designer.clearance import projection, tips, zone
+from designer.clearance import distance, projection, tips, zone
 
-CRITERIA = {m.NAME: m for m in (zone, tips, projection)}
+CRITERIA = {m.NAME: m for m in (zone, tips, projection, distance)}
 
 
 def criterion(name: str):

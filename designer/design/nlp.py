@@ -71,6 +71,36 @@ def _objective_value(kind, J, M_ref):
     return J
 
 
+def representatives(model, p_values) -> list[int]:
+    """Separating strap-ons that stand for all the others in constraints.
+
+    With the core not rotating (no rates, no attitude table), strap-ons of
+    the ring that are released together with the same spring forces move
+    identically in their own S frames (tests/test_invariants.py), so their
+    clearance and spring constraints are copies of each other. Copies of
+    active constraints make the NLP degenerate (its constraint Jacobian
+    loses rank), so each group of identical strap-ons is constrained once.
+    The dynamics of all of them are still transcribed, and the
+    verification simulates and checks them all.
+    """
+    rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
+    if any(rates) or model.n_table:
+        return list(model.separating)
+    seen, out = set(), []
+    for j in model.separating:
+        key = (p_values[model.index[f"strapons.release_delay.{j - 1}"]],
+               p_values[model.index[f"strapons.spring_force_factor.{j - 1}"]])
+        if key not in seen:
+            seen.add(key)
+            out.append(j)
+    return out
+
+
+def expand_linked(variables, values: dict) -> dict:
+    """Values by variable name -> values of every key path they set."""
+    return {path: values[v.name] for v in variables for path in v.paths}
+
+
 def spring_energy(model, p) -> ca.MX:
     """Energy stored in one strap-on's springs at release [J], ∫_0^ρ P dδ."""
     out = 0
@@ -134,8 +164,9 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
 
     opti = ca.Opti()
     dvars = spec.variables
-    paths = [v.path for v in dvars]
-    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(start[v.path]), 1e-9)
+    paths = [v.name for v in dvars]
+    which = {path: i for i, v in enumerate(dvars) for path in v.paths}  # linked paths share one
+    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(start[v.name]), 1e-9)
                       for v in dvars])
     lower = np.array([v.lower for v in dvars]) / scale
     upper = np.array([v.upper for v in dvars]) / scale
@@ -153,11 +184,11 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     grids: list[ScenarioGrid] = []
     M_ref = 1.0
     for values in scenarios:
-        p_num = model.parameter_vector({**start, **values})
+        p_num = model.parameter_vector({**expand_linked(dvars, start), **values})
         traj = integrate(cm, p_num)
         dist = traj.evaluate("disturbance", traj.nodes())[0]
         M_ref = max(M_ref, float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))))
-        entries = [v[paths.index(path)] if path in paths else float(p_num[i])
+        entries = [v[which[path]] if path in which else float(p_num[i])
                    for i, path in enumerate(model.paths)]
         p_sym = ca.vertcat(*entries)
         grids.append(ScenarioGrid(values, p_sym, phases_of(traj)))
@@ -179,12 +210,15 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             if first[model.modes.released(j)] and j in model.separating:
                 x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
         t0 = 0.0
+        reps = representatives(model, traj.p)
+        rows = [i for i, lab in enumerate(labels) if lab[1] in reps]
+        sg.labels = [labels[i] for i in rows]
         for n_ph, ph in enumerate(sg.phases):
             mode = ph.mode
             dur0 = max(ph.end - ph.start, 1e-9)
-            T = opti.variable()
-            opti.set_initial(T, 1.0)
-            Tph = dur0 * T
+            T = opti.variable()  # in units of the window: phases can grow or shrink freely
+            opti.set_initial(T, dur0 / total)
+            Tph = total * T
             opti.subject_to(T >= 0)
             sg.durations.append(Tph)
             N = max(2, int(round(intervals * dur0 / total)))
@@ -194,7 +228,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             sg.grids.append(grid)
             M = grid.size
             P = ca.repmat(p_sym, 1, M)
-            G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)
+            G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)[rows, :]
             con = ca.vec(G) >= m_par
             opti.subject_to(con)
             sg.margin_constraints.append(con)
@@ -204,7 +238,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             # the mode sequence holds: springs keep the sign of their phase
             if model.springs:
                 delta = fixed.get("deflection", mode).map(M)(grid.X, grid.t, P)
-                for j in model.separating:
+                for j in reps:
                     if not mode[model.modes.released(j)]:
                         continue
                     for k in range(len(model.springs)):
@@ -216,15 +250,18 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             if ph.boundary is not None:
                 for ev in ph.boundary.time_events:
                     opti.subject_to(t_end == event_time(model, p_sym, ev))
-                if ph.boundary.springs:
-                    j, k = ph.boundary.springs[0]
+                events = [jk for jk in ph.boundary.springs if jk[0] in reps]
+                if events:
+                    j, k = events[0]
                     dl = fns["deflection"](x_end, t_end, p_sym, mode)
                     opti.subject_to(dl[(j - 1) * len(model.springs) + k] == 0)
                 for j in ph.boundary.releases:
                     x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
             x, t0 = x_end, t_end
-        window = event_time(model, p_sym, ("release", model.separating[0], None)) + \
-            p_sym[model.index["problem.duration"]]
+        last_release = event_time(model, p_sym, ("release", model.separating[0], None))
+        for j in model.separating[1:]:
+            last_release = ca.fmax(last_release, event_time(model, p_sym, ("release", j, None)))
+        window = last_release + p_sym[model.index["problem.duration"]]
         opti.subject_to(t0 == window)
         sg.x_end, sg.t_end = x, t0
 
@@ -233,11 +270,11 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     p0 = grids[0].p
     use = grids if spec.objective_scenario == "worst" else grids[:1]
     if kind == "total_impulse":
-        ref = max(float(_num(total_impulse(model, model.parameter_vector(start)))), 1.0)
+        ref = max(float(_num(total_impulse(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
         J = n_sep * total_impulse(model, p0) / ref
         J_scale = ref
     elif kind == "spring_energy":
-        ref = max(float(_num(spring_energy(model, model.parameter_vector(start)))), 1.0)
+        ref = max(float(_num(spring_energy(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
         J = n_sep * spring_energy(model, p0) / ref
         J_scale = ref
     elif kind == "core_moment_peak":
@@ -268,12 +305,13 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     D = p0[model.index["core.diameter"]]
     d_s = p0[model.index["strapons.diameter"]]
     for sg in grids:
+        reps = representatives(model, sg.traj.p)
         if c.final_radial_gap is not None:
             r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
-            for j in model.separating:
+            for j in reps:
                 opti.subject_to(r[j - 1] - (D + d_s) / 2 >= c.final_radial_gap)
         if c.max_final_rate is not None:
-            for j in model.separating:
+            for j in reps:
                 w = sg.x_end[model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
                 opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
         if c.max_core_moment is not None:
@@ -343,10 +381,10 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         per = {}
         hist = {}
         ts = np.concatenate([np.atleast_1d(val(grid.t)) for grid in sg.grids])
-        G = np.concatenate([np.atleast_1d(val(ca.vec(Gp))).reshape(-1, len(labels))
+        G = np.concatenate([np.atleast_1d(val(ca.vec(Gp))).reshape(-1, len(sg.labels))
                             for Gp in sg.clearance])
         for crit in spec.criteria:
-            cols = [i for i, lab in enumerate(labels) if lab[0] == crit]
+            cols = [i for i, lab in enumerate(sg.labels) if lab[0] == crit]
             per[crit] = float(G[:, cols].min())
             hist[crit] = (ts, G[:, cols].min(axis=1))
         min_clear.append(per)

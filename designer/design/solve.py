@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from designer import scenarios as scenario_mod
-from designer.design.nlp import NLPSolution, solve_nlp
+from designer.design.nlp import NLPSolution, expand_linked, solve_nlp
 from designer.model.parameters import editable_data, set_path
 from designer.problem import problem_from_dict
 
@@ -135,20 +135,21 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     from designer.model.parameters import numeric_leaves, problem_data
 
     leaves = numeric_leaves(problem_data(problem))
-    start = {v.path: (v.initial if v.initial is not None else leaves[v.path]) for v in spec.variables}
+    start = {v.name: (v.initial if v.initial is not None else leaves[v.name]) for v in spec.variables}
     scenarios = scenario_mod.expand(problem)
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
     intervals = spec.transcription.intervals
     import designer
 
-    start_sims = [designer.simulate(problem, values={**start, **values}, estimate_error=False)
+    start_sims = [designer.simulate(problem, values={**expand_linked(spec.variables, start), **values},
+                                    estimate_error=False)
                   for values in scenarios]
     history = []
     warm = None
     for attempt in range(spec.transcription.max_refinements + 1):
         sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm)
         data = editable_data(problem)
-        for path, value in sol.variables.items():
+        for path, value in expand_linked(spec.variables, sol.variables).items():
             data = set_path(data, path, value)
         optimum = problem_from_dict(data, source=problem.source)
         verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
@@ -162,7 +163,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         intervals *= 2
         warm = sol.variables
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
-    text = design_toml(problem, sol.variables)
+    text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
                         text, history)
 
@@ -197,7 +198,8 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
         "objective": {"name": spec.objective, "value": sol.objective,
                       "scenario": spec.objective_scenario},
         "variables": sol.variables,
-        "bounds": {v.path: [v.lower, v.upper] for v in spec.variables},
+        "bounds": {v.name: [v.lower, v.upper] for v in spec.variables},
+        "linked_paths": {v.name: v.paths for v in spec.variables if len(v.paths) > 1},
         "margin": margin,
         "criteria": list(spec.criteria),
         "scenarios": scen,

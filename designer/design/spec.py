@@ -15,13 +15,25 @@ class _Model(BaseModel):
 
 
 class DesignVariable(_Model):
-    """``[[design.variables]]``: a numeric key path the optimiser chooses."""
+    """``[[design.variables]]``: a numeric key path the optimiser chooses,
+    or several that take the same value (e.g. a spring's two attachment
+    points moved together along the axis)."""
 
-    path: Annotated[str, Field(min_length=1)]
+    path: Annotated[str, Field(min_length=1)] | Annotated[list[str], Field(min_length=1)]
     lower: float
     upper: float
     initial: float | None = None
     scale: Annotated[float, Field(gt=0)] | None = None
+
+    @property
+    def paths(self) -> list[str]:
+        """Every key path this variable sets."""
+        return [self.path] if isinstance(self.path, str) else list(self.path)
+
+    @property
+    def name(self) -> str:
+        """The variable's name in reports: its first path."""
+        return self.paths[0]
 
 
 class DesignConstraints(_Model):
@@ -47,7 +59,7 @@ class Design(_Model):
     objective: Literal["core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
                        "max_min_clearance"]
     objective_scenario: Literal["worst", "nominal"] = "worst"
-    criteria: list[Literal["zone", "tips", "projection"]] = Field(default_factory=lambda: ["zone"],
+    criteria: list[Literal["zone", "tips", "projection", "distance"]] = Field(default_factory=lambda: ["zone"],
                                                                  min_length=1)
     margin: Annotated[float, Field(ge=0)] | None = None
     variables: list[DesignVariable] = Field(min_length=1)

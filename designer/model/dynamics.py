@@ -302,13 +302,15 @@ class SeparationModel:
         return deflection, (alpha - beta) / q
 
     def spring_forces(self, bodies, mode):
-        """Per (j, k): (δ, S, ν) with S the force [N] acting while in contact."""
+        """Per (j, k): (δ, S, ν) with S the force [N] acting while in
+        contact: the spring law times strap-on j's ``spring_force_factor``
+        (1 unless a scenario makes one strap-on's springs weaker)."""
         out = {}
         for j in range(1, self.n + 1):
             for k in range(len(self.springs)):
                 deflection, nu = self.spring_geometry(bodies, j, k)
                 S = mode[self.modes.contact(j, k)] * mode[self.modes.released(j)] * \
-                    self._spring_law(k, deflection)
+                    self.par(f"strapons.spring_force_factor.{j - 1}") * self._spring_law(k, deflection)
                 out[j, k] = (deflection, S, nu)
         return out
 

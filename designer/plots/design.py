@@ -59,7 +59,7 @@ def plot_design_variables(result, *, filename=None):
     s = result.summary
     paths = list(s["variables"])
     fig, ax = plt.subplots(figsize=(7, 0.6 * len(paths) + 1.2))
-    start = {v.path: (v.initial if v.initial is not None else None) for v in result.problem.design.variables}
+    start = {v.name: v.initial for v in result.problem.design.variables}
     for i, path in enumerate(paths):
         lo, hi = s["bounds"][path]
         opt = s["variables"][path]
