@@ -342,7 +342,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     ipopt_status = stats.get("return_status", "unknown")
     status = STATUS.get(ipopt_status, "failed")
 
-    zv = np.atleast_1d(val(z))
+    zv = np.clip(np.atleast_1d(val(z)), lower, upper)  # IPOPT relaxes bounds by ~1e-8
     variables = {path: float(zv[i] * scale[i]) for i, path in enumerate(paths)}
     Jv = float(val(J)) * J_scale
     objective = _objective_value(kind, Jv, M_ref)
