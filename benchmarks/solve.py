@@ -27,7 +27,7 @@ from designer.design.nlp import expand_linked  # noqa: E402
 from designer.scenarios import expand  # noqa: E402
 from designer.simulation import compiled_model, integrate  # noqa: E402
 
-DESIGNS = ["config-a-thruster-design", "config-a-spring-design", "six-strapon-spring-design"]
+DESIGNS = ["config-a-thruster-design", "config-a-spring-design"]
 
 
 def single_shooting(problem):

@@ -35,6 +35,8 @@ import numpy as np
 from designer import region
 from designer.batch import BatchEvaluator
 from designer.errors import ProblemError
+from designer.output import to_json
+from designer.scenarios import label as scenario_label
 
 BLOCK = 16384
 """Most cases per checkpointed block of the sweep (fewer when cases are
@@ -90,7 +92,7 @@ class EnvelopeResult:
 
     def json(self) -> str:
         """``envelope.json``'s text: compact (the grids are large), one line."""
-        return document_json(self.document)
+        return to_json(self.document, compact=True)
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``envelope.json`` and the figures into ``directory``."""
@@ -215,27 +217,6 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     }
     return EnvelopeResult(problem, doc, axes, scenarios, field_min, by_criterion, safe, common,
                           boundaries, common_boundary, spec, margin, labels)
-
-
-def scenario_label(values: dict) -> str:
-    """``strapons.thrust.magnitude = 10000`` (figures, tables)."""
-    if not values:
-        return "nominal"
-    return ", ".join(f"{'.'.join(k.split('.')[-2:])} = {v:g}" for k, v in values.items())
-
-
-def document_json(document: dict) -> str:
-    """Compact JSON text of a result document (numpy values allowed)."""
-    import json
-
-    def default(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-    return json.dumps(document, separators=(",", ":"), default=default) + "\n"
 
 
 # --------------------------------------------------------------------------

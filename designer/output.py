@@ -45,8 +45,9 @@ def atomic_savefig(fig, path: Path) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, bbox_inches="tight"))
 
 
-def to_json(document: dict) -> str:
-    """JSON text of a result document (numpy scalars and arrays allowed)."""
+def to_json(document: dict, compact: bool = False) -> str:
+    """JSON text of a result document (numpy scalars and arrays allowed);
+    ``compact`` drops the indentation (large grids)."""
 
     def default(o):
         if isinstance(o, np.ndarray):
@@ -55,6 +56,8 @@ def to_json(document: dict) -> str:
             return o.item()
         raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
+    if compact:
+        return json.dumps(document, separators=(",", ":"), default=default) + "\n"
     return json.dumps(document, indent=2, default=default) + "\n"
 
 

@@ -19,7 +19,6 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, model_validator
 
-from designer.errors import ProblemError
 
 
 class Scenarios(BaseModel):
@@ -91,11 +90,11 @@ def expand(problem) -> list[dict[str, float]]:
 
 
 def label(values: dict[str, float]) -> str:
-    """Short text for a scenario (figures, tables)."""
+    """Short text for a scenario, e.g. ``thrust.magnitude = 10000``
+    (figures, tables)."""
     if not values:
         return "nominal"
-    return ", ".join(f"{k.split('.')[-2] if k.split('.')[-1].isdigit() else k.split('.')[-1]}"
-                     f"={v:g}" for k, v in values.items())
+    return ", ".join(f"{'.'.join(k.split('.')[-2:])} = {v:g}" for k, v in values.items())
 
 
-__all__ = ["Scenarios", "ProblemError", "check", "expand", "label"]
+__all__ = ["Scenarios", "check", "expand", "label"]

@@ -9,7 +9,6 @@ path on standard error, nothing written.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import os

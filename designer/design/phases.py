@@ -66,7 +66,6 @@ def phases_of(traj: Trajectory, tol: float = 1e-9) -> list[Phase]:
         out.append(Phase(mode.copy(), float(traj.t0[i]), float(traj.t1[i]), None))
     for a, b in zip(out[:-1], out[1:]):
         bd = Boundary()
-        t = a.end
         changed = np.nonzero(a.mode != b.mode)[0]
         for idx in changed:
             for j in range(1, model.n + 1):

@@ -48,7 +48,6 @@ from designer.model.rotations import (
     quat_to_matrix,
     rates_from_321,
     rot_x,
-    skew,
 )
 
 CORE_STATES = 6

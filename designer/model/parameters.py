@@ -15,7 +15,6 @@ parameters: they change the model's shape.
 from __future__ import annotations
 
 import copy
-import math
 from typing import Any
 
 STRUCTURAL = {"strapons.count", "strapons.separating"}
