@@ -64,8 +64,10 @@ def test_3d_thrusters_random_cases_agree_with_simulator():
 
 
 def test_springs_random_cases_agree_with_simulator():
+    # the batch evaluator runs the symbolic criteria (not coal's distance)
     problem = variant("config-a-springs", {"problem.duration": 0.8, "strapons.thrust.cant_deg": 5.0,
-                                           "strapons.thrust.cant_azimuth_deg": 180.0})
+                                           "strapons.thrust.cant_azimuth_deg": 180.0,
+                                           "clearance.criteria": ["zone", "tips", "projection"]})
     rng = np.random.default_rng(9)
     k = 5
     values = {"mechanism.springs.1.stiffness": rng.uniform(1e5, 6e5, k),

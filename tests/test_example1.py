@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 EXPECTED = {1: None, 2: ("aft", "aft-inner-edge"), 3: ("nose", "nose-inner-edge")}
@@ -54,11 +55,16 @@ def test_contact_is_located_between_samples(example1, case):
     """The contact time is the root of the clearance, not a sample: the
     clearance there is zero to 1e-6 m, and it is above the margin 1 ms
     before and below it 1 ms after (located to better than 1 ms)."""
+    from designer.clearance import criterion
+    from designer.clearance.history import symbolic_values
+
     r = example1[case]
     traj = r.trajectory_solution
     for name, contact in r.summary["strapons"][0]["contacts"].items():
         t = contact["time"]
-        c = lambda s: float(traj.evaluate(f"clearance_{name}", s)[0][0, 0])  # noqa: E731
+        values = getattr(criterion(name), "values", None) or \
+            (lambda tr, ts, name=name: symbolic_values(tr, name, ts))
+        c = lambda s: float(values(traj, np.array([s]))[0][0, 0])  # noqa: E731
         assert abs(c(t)) < 1e-6
         assert c(t - 1e-3) > 0 > c(t + 1e-3)
         step = r.problem.problem.output_step

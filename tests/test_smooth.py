@@ -25,7 +25,7 @@ def test_smooth_forms_track_the_exact_criteria(name):
     decides a design; far away only the sign matters)."""
     r = designer.simulate(designer.load_problem(f"problems/{name}.toml"), estimate_error=False)
     traj = r.trajectory_solution
-    crit = r.problem.clearance.criteria
+    crit = [c for c in r.problem.clearance.criteria if c in BOUNDS]  # distance: test_distance.py
     f, labels = build_smooth(traj.model, crit)
     t = traj.nodes()
     x, mode = traj.states(t)
