@@ -98,6 +98,23 @@ def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:
     return y[0] if scalar else y
 
 
+def dense_weights(s) -> np.ndarray:
+    """Weights (m, 7) of the DOP853 dense-output coefficients at normalised
+    times ``s`` (m,): ``x(s) = y0 + dense_weights(s) @ F`` — the nested
+    scheme of :func:`dense_output` multiplied out, s (1-s) alternating."""
+    s = np.asarray(s, dtype=float)
+    u = 1 - s
+    w = np.empty((len(s), 7))
+    w[:, 0] = s
+    w[:, 1] = s * u
+    w[:, 2] = w[:, 1] * s
+    w[:, 3] = w[:, 2] * u
+    w[:, 4] = w[:, 3] * s
+    w[:, 5] = w[:, 4] * u
+    w[:, 6] = w[:, 5] * s
+    return w
+
+
 def rk4_advance(rhs: ca.Function, n_steps: int, name: str = "advance") -> ca.Function:
     """``advance(x, t, dt, p, mode) -> x(t + dt)`` by ``n_steps`` RK4 steps
     of size ``dt / n_steps`` (mode symbolic, for batch evaluation)."""

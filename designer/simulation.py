@@ -22,7 +22,8 @@ from scipy.optimize import brentq
 
 from designer.compile import FastCall, native
 from designer.errors import SolverError
-from designer.integrator import MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output, dop853_step
+from designer.integrator import (MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output, dense_weights,
+                                 dop853_step)
 from designer.model.dynamics import SeparationModel
 
 RTOL = 1e-10  # relative and absolute (SI units) local error tolerance
@@ -255,20 +256,22 @@ class Trajectory:
         return np.clip(i, 0, len(self.t0) - 1)
 
     def states(self, t, columns=None) -> tuple[np.ndarray, np.ndarray]:
-        """States (m, nx) and modes (m, nm) at times ``t`` [s]; at a switch
-        time the values after it (right-continuous). ``columns`` restricts
-        the state to some of its entries."""
+        """States (m, nx) and modes (m, nm) at sorted times ``t`` [s]; at a
+        switch time the values after it (right-continuous). ``columns``
+        restricts the state to some of its entries."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         idx = self._step_index(t)
-        s = ((t - self.t0[idx]) / self.h[idx])[:, None]
+        s = (t - self.t0[idx]) / self.h[idx]
+        W = dense_weights(s)
         cols = slice(None) if columns is None else columns
-        F = self.F[:, :, cols][idx]
-        x = np.zeros((len(t), F.shape[2]))
-        s1 = 1 - s
-        for i in range(F.shape[1]):  # Horner-like scheme of the DOP853 interpolant
-            x += F[:, F.shape[1] - 1 - i]
-            x *= s if i % 2 == 0 else s1
-        x += self.y0[:, cols][idx]
+        F = self.F[:, :, cols]
+        y0 = self.y0[:, cols]
+        x = np.empty((len(t), F.shape[2]))
+        # samples come sorted, so each step's samples are one block
+        bounds = np.flatnonzero(np.diff(idx)) + 1
+        for a, b in zip(np.r_[0, bounds], np.r_[bounds, len(t)]):
+            i = idx[a]
+            x[a:b] = y0[i] + W[a:b] @ F[i]
         return x, self.mode[idx]
 
     def evaluate(self, name: str, t) -> list[np.ndarray]:
