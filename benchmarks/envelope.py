@@ -51,6 +51,17 @@ def _time(fn):
     return out, time.perf_counter() - w, time.process_time() - c
 
 
+def symbolic_only(problem):
+    """The problem with the criteria the batch evaluator runs (not coal's
+    numeric distance, which the single-case simulator evaluates)."""
+    import designer
+    from designer.model.parameters import editable_data, set_path
+
+    keep = [c for c in problem.clearance.criteria if c != "distance"]
+    return designer.problem_from_dict(set_path(editable_data(problem), "clearance.criteria", keep),
+                                      source=problem.source)
+
+
 def batch_rate(problem, values, threads):
     """(cases/s wall, cases/s per CPU second, compile s, evaluator)."""
     from designer.batch import BatchEvaluator
@@ -151,7 +162,7 @@ def main():
     thr_cases = {"3-D thrusters (config-a-thrusters-3d)": PROBLEMS / "config-a-thrusters-3d.toml",
                  "planar thrusters (config-a-example1-case1)": PROBLEMS / "config-a-example1-case1.toml"}
     for name, path in thr_cases.items():
-        problem = designer.load_problem(path)
+        problem = symbolic_only(designer.load_problem(path))
         values = random_values("3d", 20_000, rng)
         rate2, _, _, _ = batch_rate(problem, values, 2)
         base_rate, tol = baseline_rate(path, values, args.baseline_sample)
