@@ -346,7 +346,6 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
         step = compiled.step(mode)
         while t < t_next - _MERGE:
             h = min(h_try, t_next - t)
-            to_end = h == t_next - t
             while True:
                 x_out, en_out, F_out = step(x, t, h, p, rtol)
                 en = float(en_out[0])
@@ -357,6 +356,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
                 h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
                 if h < 1e-12:
                     raise SolverError(f"integration step collapsed at t = {t:.6g} s")
+            to_end = h == t_next - t  # after any rejection: only an accepted step counts
             event = _first_spring_event(model, deflection, x, t, h, F, x_new, p, mode)
             if event is None:
                 steps.append((t, t + h, h, x, F, mode.copy()))

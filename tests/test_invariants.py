@@ -112,3 +112,21 @@ def test_self_convergence(name):
     assert err <= 1e-6
     reported = designer.simulate(p).summary["integration"]["position_error_estimate_m"]
     assert reported <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["config-a-example1-case1", "config-a-springs",
+                                  "six-strapon-spring-design", "six-strapons-fig4"])
+def test_steps_tile_the_window(name):
+    """Every accepted step starts where the previous one ended and the last
+    ends with the window: no stretch of time is skipped, also when a step
+    aimed at a time event is rejected and retried shorter (the six-strap-on
+    problem's first step is)."""
+    from designer.simulation import compiled_model, integrate
+
+    p = designer.load_problem(f"problems/{name}.toml")
+    cm = compiled_model(p)
+    traj = integrate(cm, cm.model.p_nominal)
+    assert traj.t0[0] == 0.0
+    assert np.abs(traj.t0[1:] - traj.t1[:-1]).max() <= 1e-12
+    assert traj.t1[-1] == pytest.approx(p.strapons.release_time + max(p.strapons.release_delay)
+                                        + p.problem.duration, abs=1e-12)
