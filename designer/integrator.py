@@ -3,12 +3,13 @@ symbolically from the one ``rhs`` function.
 
 * :func:`dop853_step` — one step of Dormand & Prince's 8(5,3) pair with its
   7th-order dense output (Hairer, Nørsett & Wanner, *Solving ODEs I*,
-  II.10; the tableau is scipy's), for the adaptive single-case simulator;
-* :func:`rk4_advance` — fixed RK4 sub-steps, for batch evaluation.
+  II.10; the tableau is scipy's), for the adaptive single-case simulator
+  (the batch evaluator, :mod:`designer.batch`, builds its fixed RK4 steps
+  from the same ``rhs``).
 
-Both are CasADi functions of ``(x, t, h, p)``, with the hybrid mode fixed
-when they are built: multiplications by the mode's zeros and ones fold away,
-so each mode gets the lean right-hand side it needs.
+The step is a CasADi function of ``(x, t, h, p, tol)`` with the hybrid mode
+fixed when it is built: multiplications by the mode's zeros and ones fold
+away, so each mode gets the lean right-hand side it needs.
 """
 
 from __future__ import annotations
@@ -113,23 +114,3 @@ def dense_weights(s) -> np.ndarray:
     w[:, 5] = w[:, 4] * u
     w[:, 6] = w[:, 5] * s
     return w
-
-
-def rk4_advance(rhs: ca.Function, n_steps: int, name: str = "advance") -> ca.Function:
-    """``advance(x, t, dt, p, mode) -> x(t + dt)`` by ``n_steps`` RK4 steps
-    of size ``dt / n_steps`` (mode symbolic, for batch evaluation)."""
-    x = ca.SX.sym("x", rhs.size1_in(0))
-    t = ca.SX.sym("t")
-    dt = ca.SX.sym("dt")
-    p = ca.SX.sym("p", rhs.size1_in(2))
-    mode = ca.SX.sym("mode", rhs.size1_in(3))
-    h = dt / n_steps
-    xk, tk = x, t
-    for _ in range(n_steps):
-        k1 = rhs(xk, tk, p, mode)
-        k2 = rhs(xk + h / 2 * k1, tk + h / 2, p, mode)
-        k3 = rhs(xk + h / 2 * k2, tk + h / 2, p, mode)
-        k4 = rhs(xk + h * k3, tk + h, p, mode)
-        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        tk = tk + h
-    return ca.Function(name, [x, t, dt, p, mode], [xk], ["x", "t", "dt", "p", "mode"], ["xf"])

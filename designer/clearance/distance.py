@@ -151,15 +151,6 @@ def support(c: Cylinder, n) -> float:
         c.radius * math.sqrt(max(1.0 - un * un, 0.0))
 
 
-def support_bound(a: Cylinder, b: Cylinder, normal) -> float:
-    """Lower bound on the signed distance of ``a`` and ``b`` from a normal
-    (any direction, pointing from a to b): -(h_a(n) + h_b(-n)); equal to it
-    at the separating (or least-penetration) direction."""
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    return -(support(a, n) + support(b, -n))
-
-
 def _bound_function(a: Cylinder, b: Cylinder):
     """The support bound as a fast scalar function of a (not necessarily
     unit) normal: -(h_a(n) + h_b(-n)) / |n|."""

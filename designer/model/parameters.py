@@ -106,15 +106,3 @@ def editable_data(problem) -> dict:
     mech = data["mechanism"]
     data["mechanism"] = {k: v for k, v in mech.items() if k in MECHANISM_KEYS[mech["type"]]}
     return data
-
-
-def with_values(problem, values: dict[str, float]):
-    """A new validated problem with some numeric leaves replaced."""
-    from designer.problem import problem_from_dict
-
-    data = editable_data(problem)
-    for path, value in values.items():
-        data = set_path(data, path, value)
-    return problem_from_dict(data, source=problem.source)
-
-
