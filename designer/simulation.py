@@ -268,10 +268,11 @@ class Trajectory:
         y0 = self.y0[:, cols]
         x = np.empty((len(t), F.shape[2]))
         # samples come sorted, so each step's samples are one block
-        bounds = np.flatnonzero(np.diff(idx)) + 1
-        for a, b in zip(np.r_[0, bounds], np.r_[bounds, len(t)]):
+        cuts = (np.flatnonzero(np.diff(idx)) + 1).tolist()
+        for a, b in zip([0, *cuts], [*cuts, len(t)]):
             i = idx[a]
-            x[a:b] = y0[i] + W[a:b] @ F[i]
+            np.matmul(W[a:b], F[i], out=x[a:b])
+            x[a:b] += y0[i]
         return x, self.mode[idx]
 
     def evaluate(self, name: str, t) -> list[np.ndarray]:
