@@ -123,3 +123,23 @@ def test_infeasible_margin_is_reported(tmp_path):
     assert run.returncode == 1
     assert "infeasible" in run.stderr
     assert (tmp_path / "out" / "design.json").exists()
+
+
+def test_solve_writes_design_files(tmp_path, solved):
+    """design.json holds SPEC's fields; design.toml is the problem with the
+    optimum filled in: it loads, and simulating it reproduces the verified
+    clearance."""
+    import json
+
+    solved.save(tmp_path, figures=False)
+    doc = json.loads((tmp_path / "design.json").read_text())
+    assert set(doc) >= {"problem", "status", "verified", "objective", "variables", "scenarios", "solver"}
+    assert doc["solver"]["name"] == "ipopt" and doc["solver"]["iterations"] > 0
+    assert set(doc["scenarios"][0]) >= {"values", "min_clearance_nlp", "min_clearance_sim"}
+    (tmp_path / "design.toml").write_text(solved.design_toml)
+    reloaded = designer.problem_from_dict(__import__("tomllib").loads(solved.design_toml))
+    value = reloaded.mechanism.thrusters[1].thrust
+    assert value == pytest.approx(doc["variables"]["mechanism.thrusters.1.thrust"], rel=1e-12)
+    r = designer.simulate(reloaded, estimate_error=False)
+    least = min(e["min_clearance"]["zone"] for e in r.summary["strapons"])
+    assert least == pytest.approx(doc["scenarios"][0]["min_clearance_sim"]["zone"], abs=1e-6)
