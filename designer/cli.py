@@ -126,6 +126,17 @@ def _print_simulation(summary: dict, out: Path) -> None:
     print(f"  written to {out}/")
 
 
+def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
+    """Write a result's files, then print its JSON (``--json``) or summary."""
+    from designer.output import to_json
+
+    result.save(out, figures=not args.no_figures)
+    if args.json:
+        sys.stdout.write(to_json(document))
+    else:
+        printer(document, out)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     import designer
@@ -136,27 +147,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{args.file}: valid ({problem.name}: {problem.strapons.count} strap-ons, "
                   f"mechanism {problem.mechanism.type})")
             return 0
+        out = args.out if args.out is not None else Path("results") / problem.name
         if args.command == "simulate":
             result = designer.simulate(problem)
-            out = args.out if args.out is not None else Path("results") / problem.name
-            result.save(out, figures=not args.no_figures)
-            if args.json:
-                from designer.output import to_json
-
-                sys.stdout.write(to_json(result.summary))
-            else:
-                _print_simulation(result.summary, out)
+            _save_and_report(result, result.summary, args, out, _print_simulation)
             return 0
         if args.command == "solve":
             result = designer.solve(problem, verbose=args.verbose)
-            out = args.out if args.out is not None else Path("results") / problem.name
-            result.save(out, figures=not args.no_figures)
-            if args.json:
-                from designer.output import to_json
-
-                sys.stdout.write(to_json(result.summary))
-            else:
-                _print_design(result.summary, out)
+            _save_and_report(result, result.summary, args, out, _print_design)
             if result.summary["status"] != "optimal" or not result.summary["verified"]:
                 print(f"error: the design is {result.summary['status']} and "
                       f"{'verified' if result.summary['verified'] else 'not verified'}; "
@@ -164,7 +162,6 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             return 0
         if args.command == "envelope":
-            out = args.out if args.out is not None else Path("results") / problem.name
             result = designer.envelope(problem, checkpoint=out, threads=args.threads,
                                        progress=False if args.no_progress else None)
             result.save(out, figures=not args.no_figures)

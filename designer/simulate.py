@@ -141,7 +141,7 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
     for j in range(1, model.n + 1):
         sep = j in model.separating
         entry = {"number": j, "separating": sep,
-                 "azimuth_deg": float(problem.strapons.azimuth_deg + (j - 1) * 360.0 / model.n),
+                 "azimuth_deg": math.degrees(_azimuth(traj, j)),
                  "min_clearance": {}, "min_clearance_time": {}, "contact": None}
         contacts = []
         for name, hist in clearances.items():
@@ -198,6 +198,14 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
                             boundary, poses, exc)
 
 
+def _azimuth(traj: Trajectory, j: int) -> float:
+    """Azimuth φ_j [rad] of strap-on j in this run."""
+    from designer.model.geometry import strapon_azimuth
+
+    model = traj.model
+    return strapon_azimuth(math.radians(model.value(traj.p, "strapons.azimuth_deg")), model.n, j)
+
+
 def _final_state(traj: Trajectory, j: int) -> dict:
     """A strap-on's relative motion at the end of the window: velocity
     relative to the core's centre of mass in its S axes (1 axial, 2 radial,
@@ -208,8 +216,7 @@ def _final_state(traj: Trajectory, j: int) -> dict:
     xe = traj.evaluate("effective", traj.end)[0][0]
     rows = traj.evaluate("outputs", traj.end)[0][0]
     sl = model.strapon_slice(j)
-    phi = math.radians(model.value(traj.p, "strapons.azimuth_deg")) + (j - 1) * 2 * math.pi / model.n
-    R_CS = np.array(rot_x(phi))
+    R_CS = np.array(rot_x(_azimuth(traj, j)))
     v_rel = R_CS.T @ (xe[sl][3:6] - xe[3:6])
     return {"velocity_relative_S": v_rel.tolist(), "radial_velocity": float(v_rel[1]),
             "rates": rows[j, 9:12].tolist(),

@@ -3,7 +3,7 @@
 variables, with the objective and constraints of the ``[design]`` section.
 
 Variables are scaled (design variables by their ``scale``, states by their
-magnitude in the starting simulation, phase durations by their starting
+magnitude in the starting simulation, phase durations by the window's
 length); clearance constraints are in metres, the core moment in units of
 its starting peak.
 """
@@ -33,10 +33,12 @@ class ScenarioGrid:
     values: dict
     p: ca.MX
     phases: list
+    traj: object  # the starting design's simulation (phases, guess, scales)
+    reps: list  # strap-ons that carry the constraints (see representatives)
+    labels: list = field(default_factory=list)  # (criterion, strap-on) per clearance row
     grids: list = field(default_factory=list)
-    clearance: list = field(default_factory=list)  # (MX vector g, labels) per phase
-    moments: list = field(default_factory=list)  # (MX 3-vector, weight, time) per point
-    durations: list = field(default_factory=list)
+    clearance: list = field(default_factory=list)  # per phase: MX (rows, points)
+    moments: list = field(default_factory=list)  # per phase: (M / M_ref (3, points), weights, times)
     x_end: ca.MX | None = None
     t_end: ca.MX | None = None
     margin_constraints: list = field(default_factory=list)
@@ -191,8 +193,8 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         entries = [v[which[path]] if path in which else float(p_num[i])
                    for i, path in enumerate(model.paths)]
         p_sym = ca.vertcat(*entries)
-        grids.append(ScenarioGrid(values, p_sym, phases_of(traj)))
-        grids[-1].traj = traj
+        grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
+                                  representatives(model, traj.p)))
 
     fixed = _ModeFunctions(fns)
     for sg in grids:
@@ -210,7 +212,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             if first[model.modes.released(j)] and j in model.separating:
                 x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
         t0 = 0.0
-        reps = representatives(model, traj.p)
+        reps = sg.reps
         rows = [i for i, lab in enumerate(labels) if lab[1] in reps]
         sg.labels = [labels[i] for i in rows]
         for n_ph, ph in enumerate(sg.phases):
@@ -220,7 +222,6 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             opti.set_initial(T, dur0 / total)
             Tph = total * T
             opti.subject_to(T >= 0)
-            sg.durations.append(Tph)
             N = max(2, int(round(intervals * dur0 / total)))
             guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
             grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
@@ -305,7 +306,7 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     D = p0[model.index["core.diameter"]]
     d_s = p0[model.index["strapons.diameter"]]
     for sg in grids:
-        reps = representatives(model, sg.traj.p)
+        reps = sg.reps
         if c.final_radial_gap is not None:
             r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
             for j in reps:

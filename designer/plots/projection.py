@@ -9,6 +9,7 @@ from matplotlib.patches import Circle
 
 from pathlib import Path
 
+from designer.model.geometry import strapon_azimuth
 from designer.output import atomic_write
 from designer.plots import show_or_save
 
@@ -26,7 +27,7 @@ def _planes(result):
     radial) and of the lateral plane (radial, tangential), C frame."""
     s = result.problem.strapons
     j = result.problem.separating[0]
-    phi = np.radians(s.azimuth_deg) + (j - 1) * 2 * np.pi / s.count
+    phi = strapon_azimuth(np.radians(s.azimuth_deg), s.count, j)
     e_r = np.array([0.0, np.cos(phi), np.sin(phi)])
     e_t = np.array([0.0, -np.sin(phi), np.cos(phi)])
     return np.array([1.0, 0.0, 0.0]), e_r, e_t
