@@ -17,5 +17,19 @@ from designer.envelope import EnvelopeResult, envelope
 from designer.simulate import SimulationResult, simulate
 
 __all__ = ["DesignResult", "EnvelopeResult", "Problem", "ProblemError", "SimulationResult",
-           "SolverError", "envelope", "load_problem", "problem_from_dict", "simulate", "solve"]
+           "SolverError", "compare", "envelope", "load_problem", "montecarlo", "problem_from_dict",
+           "report", "simulate", "solve"]
+
+_LAZY = {"compare": "designer.compare", "ComparisonResult": "designer.compare",
+         "montecarlo": "designer.montecarlo", "MonteCarloResult": "designer.montecarlo",
+         "report": "designer.report"}
+
+
+def __getattr__(name):
+    # imported on first use: the Monte Carlo engine pulls in Dask, which is slow to import
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'designer' has no attribute {name!r}")
 __version__ = "0.1.0"

@@ -1,4 +1,5 @@
-"""Command line: ``designer check | simulate | solve | envelope`` (SPEC section 5).
+"""Command line: ``designer check | simulate | solve | envelope | compare |
+montecarlo | report`` (SPEC section 5).
 
 Only parses arguments and calls the public functions a notebook user
 would call. Exit codes: 0 ran (a collision is a result), 2 invalid problem
@@ -48,6 +49,36 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--no-figures", action="store_true", help="skip the figures")
     env.add_argument("--threads", type=int, default=2, help="cores of the batch evaluator (default 2)")
     env.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    cmp_ = sub.add_parser("compare", help="designs side by side (problem files or design.toml)")
+    cmp_.add_argument("files", type=Path, nargs="+", metavar="FILE")
+    cmp_.add_argument("--out", type=Path, default=None,
+                      help="output folder (default results/comparison/)")
+    cmp_.add_argument("--json", action="store_true", help="print comparison.json to standard output")
+    cmp_.add_argument("--no-figures", action="store_true", help="skip the figures")
+
+    mc = sub.add_parser("montecarlo", help="Monte Carlo dispersions ([dispersions] section)")
+    mc.add_argument("file", type=Path)
+    mc.add_argument("--samples", type=int, default=None,
+                    help="number of samples (default [dispersions] samples)")
+    mc.add_argument("--seed", type=int, default=None, help="random seed (default [dispersions] seed)")
+    mc.add_argument("--workers", type=int, default=None,
+                    help="start a local Dask cluster of K single-threaded workers")
+    mc.add_argument("--scheduler", default=None,
+                    help="address of a running Dask scheduler (e.g. tcp://host:8786)")
+    mc.add_argument("--threads", type=int, default=2,
+                    help="cores of a local run without Dask (default 2)")
+    mc.add_argument("--out", type=Path, default=None,
+                    help="output folder (default results/<problem name>-montecarlo/); holds the "
+                         "checkpoint of an interrupted run")
+    mc.add_argument("--json", action="store_true", help="print montecarlo.json to standard output")
+    mc.add_argument("--no-figures", action="store_true", help="skip the figures")
+    mc.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    rep = sub.add_parser("report", help="one self-contained HTML page of a results folder")
+    rep.add_argument("folder", type=Path, metavar="RESULTS_DIR")
+    rep.add_argument("--out", type=Path, default=None,
+                     help="HTML file to write (default RESULTS_DIR/report.html)")
     return parser
 
 
@@ -137,11 +168,50 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
         printer(document, out)
 
 
+def _compare(args) -> int:
+    import designer
+    from designer.compare import print_comparison
+
+    problems = [designer.load_problem(f) for f in args.files]  # all valid before any work
+    result = designer.compare(problems)
+    out = args.out if args.out is not None else Path("results") / "comparison"
+    _save_and_report(result, result.document, args, out, print_comparison)
+    return 0
+
+
+def _report(args) -> int:
+    import designer
+
+    if not args.folder.is_dir():
+        print(f"error: {args.folder}: not a results folder", file=sys.stderr)
+        return 2
+    path = designer.report(args.folder, out=args.out)
+    print(f"report written to {path}")
+    return 0
+
+
+def _montecarlo(problem, args) -> int:
+    import designer
+    from designer.montecarlo import print_montecarlo
+
+    out = args.out if args.out is not None else Path("results") / f"{problem.name}-montecarlo"
+    result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
+                                 workers=args.workers, scheduler=args.scheduler,
+                                 threads=args.threads, checkpoint=out,
+                                 progress=False if args.no_progress else None)
+    _save_and_report(result, result.document, args, out, print_montecarlo)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     import designer
 
     try:
+        if args.command == "compare":
+            return _compare(args)
+        if args.command == "report":
+            return _report(args)
         problem = designer.load_problem(args.file)
         if args.command == "check":
             print(f"{args.file}: valid ({problem.name}: {problem.strapons.count} strap-ons, "
@@ -170,6 +240,8 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 _print_envelope(result.document, out)
             return 0
+        if args.command == "montecarlo":
+            return _montecarlo(problem, args)
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
