@@ -20,9 +20,9 @@ __all__ = ["DesignResult", "EnvelopeResult", "Problem", "ProblemError", "Simulat
            "SolverError", "compare", "envelope", "load_problem", "montecarlo", "problem_from_dict",
            "report", "simulate", "solve"]
 
-_LAZY = {"compare": "designer.compare", "ComparisonResult": "designer.compare",
-         "montecarlo": "designer.montecarlo", "MonteCarloResult": "designer.montecarlo",
-         "report": "designer.report"}
+_LAZY = {"compare": "designer.comparison", "ComparisonResult": "designer.comparison",
+         "montecarlo": "designer.monte_carlo", "MonteCarloResult": "designer.monte_carlo",
+         "report": "designer.reporting"}
 
 
 def __getattr__(name):

@@ -170,7 +170,7 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
 
 def _compare(args) -> int:
     import designer
-    from designer.compare import print_comparison
+    from designer.comparison import print_comparison
 
     problems = [designer.load_problem(f) for f in args.files]  # all valid before any work
     result = designer.compare(problems)
@@ -192,7 +192,7 @@ def _report(args) -> int:
 
 def _montecarlo(problem, args) -> int:
     import designer
-    from designer.montecarlo import print_montecarlo
+    from designer.monte_carlo import print_montecarlo
 
     out = args.out if args.out is not None else Path("results") / f"{problem.name}-montecarlo"
     result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
