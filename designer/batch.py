@@ -72,6 +72,7 @@ import numpy as np
 from designer.compile import native
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
+from designer.problem import PER_STRAPON_DEFAULTS
 from designer.simulation import compiled_model, schedule, time_modes
 
 MIN_SAMPLES = 4
@@ -90,10 +91,11 @@ EVENT_TIME_TOL = 1e-9
 MAX_EVENT_PASSES = 8
 CHUNK = 4096
 """Cases per call of a mapped function."""
-SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "mechanism.duration",
+SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release_delay.*",
+                  "mechanism.duration",
                   "mechanism.thrusters.*.burn.*", "core.attitude_table.time.*")
 """Parameters that :func:`designer.simulation.schedule` reads for the time events."""
-PER_STRAPON = ("strapons.spring_force_factor",)
+PER_STRAPON = tuple(f"strapons.{key}" for key in PER_STRAPON_DEFAULTS)
 """Parameters with one entry per strap-on: the ring is symmetric only when
 they are equal."""
 _MERGE = 1e-12

@@ -126,6 +126,18 @@ class StraponThrust(_Model):
     cant_azimuth_deg: Real = 0.0
 
 
+PER_STRAPON_DEFAULTS = {
+    "release_delay": 0.0,           # s, added to release_time
+    "spring_force_factor": 1.0,     # multiplies the strap-on's spring forces
+    "thrust_factor": 1.0,           # multiplies its residual thrust magnitude
+    "cant_error_deg": 0.0,          # deg, added to its residual thrust's cant
+    "cant_azimuth_error_deg": 0.0,  # deg, added to its residual thrust's cant azimuth
+}
+"""The per-strap-on lists of ``[strapons]`` (one entry per strap-on) and their
+defaults: the ways one strap-on may differ from the others (scenarios,
+dispersions)."""
+
+
 class Strapons(_Model):
     """``[strapons]``: a ring of identical strap-ons (bodies 1..N)."""
 
@@ -143,6 +155,9 @@ class Strapons(_Model):
     thrust: StraponThrust = StraponThrust()
     release_delay: list[NonNegative] | None = None
     spring_force_factor: list[Positive] | None = None
+    thrust_factor: list[NonNegative] | None = None
+    cant_error_deg: list[Real] | None = None
+    cant_azimuth_error_deg: list[Real] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -151,8 +166,8 @@ class Strapons(_Model):
         # dispersion can name one strap-on's entry (strapons.release_delay.2)
         if isinstance(data, dict) and isinstance(data.get("count"), int) and data["count"] >= 1:
             data = dict(data)
-            data.setdefault("release_delay", [0.0] * data["count"])
-            data.setdefault("spring_force_factor", [1.0] * data["count"])
+            for key, default in PER_STRAPON_DEFAULTS.items():
+                data.setdefault(key, [default] * data["count"])
         return data
 
 
@@ -459,7 +474,7 @@ def _check_semantics(p: Problem, raw: dict) -> None:
             fail("strapons.count",
                  f"{s.count} strap-ons of diameter {s.diameter:g} m on radius {s.radius:g} m "
                  f"overlap each other at t = 0 (centre spacing {spacing:.4g} m)")
-    for key in ("release_delay", "spring_force_factor"):
+    for key in PER_STRAPON_DEFAULTS:
         values = getattr(s, key)
         if values is not None and len(values) != s.count:
             fail(f"strapons.{key}", f"needs one value per strap-on ({s.count}), got {len(values)}")

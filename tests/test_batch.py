@@ -76,6 +76,23 @@ def test_springs_random_cases_agree_with_simulator():
     assert ev.passes >= 2  # contact changes located, then the grid aligned to them
 
 
+def test_per_strapon_differences_agree_with_simulator():
+    # each strap-on its own release delay, thrust level and misalignment
+    # (a Monte Carlo sample): the ring is not symmetric, the time plan
+    # differs from case to case, and the batch must still match
+    problem = designer.load_problem(PROBLEMS / "config-a-thrusters-3d.toml")
+    rng = np.random.default_rng(10)
+    k = 6
+    values = {"strapons.release_delay.0": rng.uniform(0.0, 0.03, k),
+              "strapons.release_delay.1": rng.uniform(0.0, 0.03, k),
+              "strapons.thrust_factor.0": rng.uniform(0.9, 1.1, k),
+              "strapons.cant_error_deg.1": rng.normal(0.0, 0.5, k),
+              "strapons.cant_azimuth_error_deg.0": rng.normal(0.0, 20.0, k)}
+    ev, res = _check(problem, values, k)
+    assert not ev.reduction.symmetric
+    assert np.all(np.abs(res.min_clearance["zone"][:, 0] - res.min_clearance["zone"][:, 1]) > 1e-5)
+
+
 def test_symmetry_reduction_equals_full_state():
     problem = designer.load_problem(PROBLEMS / "config-a-thrusters-3d.toml")
     values = {"mechanism.thrusters.1.thrust": np.linspace(3e3, 15e3, 5),

@@ -20,6 +20,7 @@ from designer.clearance import build_smooth
 from designer.clearance import zone as zone_criterion
 from designer.design.collocation import Scheme, transcribe_phase
 from designer.design.phases import phases_of
+from designer.problem import PER_STRAPON_DEFAULTS
 from designer.simulation import compiled_model, event_time, integrate
 
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
@@ -90,8 +91,8 @@ def representatives(model, p_values) -> list[int]:
         return list(model.separating)
     seen, out = set(), []
     for j in model.separating:
-        key = (p_values[model.index[f"strapons.release_delay.{j - 1}"]],
-               p_values[model.index[f"strapons.spring_force_factor.{j - 1}"]])
+        key = tuple(p_values[model.index[f"strapons.{name}.{j - 1}"]]
+                    for name in PER_STRAPON_DEFAULTS)
         if key not in seen:
             seen.add(key)
             out.append(j)

@@ -316,9 +316,11 @@ class SeparationModel:
     def strapon_body_loads(self, bodies, j: int, mode):
         """Force and moment on strap-on j from residual thrust, side thrusters
         and a finite black box, in its body axes [N, N m] (Eqs. 4, 5, 15)."""
-        F = forces.thrust_vector(self.par("strapons.thrust.magnitude"),
-                                 self.par("strapons.thrust.cant_deg") * DEG,
-                                 self.par("strapons.thrust.cant_azimuth_deg") * DEG)
+        own = lambda key: self.par(f"strapons.{key}.{j - 1}")  # noqa: E731  (this strap-on's entry)
+        F = forces.thrust_vector(
+            self.par("strapons.thrust.magnitude") * own("thrust_factor"),
+            (self.par("strapons.thrust.cant_deg") + own("cant_error_deg")) * DEG,
+            (self.par("strapons.thrust.cant_azimuth_deg") + own("cant_azimuth_error_deg")) * DEG)
         M = ca.cross(self.vec("strapons.thrust.point"), F)
         for k in range(len(self.thrusters)):
             base = f"mechanism.thrusters.{k}"
