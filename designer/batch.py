@@ -95,6 +95,8 @@ SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release
                   "mechanism.duration",
                   "mechanism.thrusters.*.burn.*", "core.attitude_table.time.*")
 """Parameters that :func:`designer.simulation.schedule` reads for the time events."""
+MOMENT = "core_moment"
+"""Internal channel name of the core moment (observed as -|M|, a minimum)."""
 PER_STRAPON = tuple(f"strapons.{key}" for key in PER_STRAPON_DEFAULTS)
 """Parameters with one entry per strap-on: the ring is symmetric only when
 they are equal."""
@@ -127,6 +129,9 @@ class BatchResult:
         m.
     final_clearance : dict of ndarray (n, S)
         Criterion -> clearance at the end of the window [m].
+    core_moment_peak : ndarray (n,) or None
+        Peak magnitude of the mechanism's moment on the core over the
+        window (Eq. 14b) [N m], when the evaluator tracks it.
     """
 
     criteria: list
@@ -136,6 +141,7 @@ class BatchResult:
     first_below: dict
     margin: float
     final_clearance: dict = field(default_factory=dict)
+    core_moment_peak: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -175,13 +181,16 @@ class BatchResult:
         first = parts[0]
         cat = lambda name: {c: np.concatenate([getattr(r, name)[c] for r in parts])  # noqa: E731
                             for c in first.criteria}
+        moment = None if first.core_moment_peak is None else \
+            np.concatenate([r.core_moment_peak for r in parts])
         return BatchResult(first.criteria, first.strapons, cat("min_clearance"), cat("min_time"),
-                           cat("first_below"), first.margin, cat("final_clearance"))
+                           cat("first_below"), first.margin, cat("final_clearance"), moment)
 
     def take(self, index) -> "BatchResult":
         sub = lambda d: {c: v[index] for c, v in d.items()}  # noqa: E731
+        moment = None if self.core_moment_peak is None else self.core_moment_peak[index]
         return BatchResult(self.criteria, self.strapons, sub(self.min_clearance), sub(self.min_time),
-                           sub(self.first_below), self.margin, sub(self.final_clearance))
+                           sub(self.first_below), self.margin, sub(self.final_clearance), moment)
 
 
 def _nan_none(v):
@@ -279,11 +288,15 @@ class BatchEvaluator:
         Cases per call of a mapped function.
     reduce : bool
         Use the symmetry reduction when it applies exactly.
+    core_moment : bool
+        Also track the peak magnitude of the mechanism's moment on the core
+        (sampled and refined like a clearance); zero without springs.
     """
 
     def __init__(self, problem, criteria=None, *, margin: float | None = None,
                  step: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
-                 threads: int = 2, chunk: int = CHUNK, reduce: bool = True):
+                 threads: int = 2, chunk: int = CHUNK, reduce: bool = True,
+                 core_moment: bool = False):
         from designer import clearance
 
         self.problem = problem
@@ -296,6 +309,9 @@ class BatchEvaluator:
         self.threads = max(1, int(threads))
         self.chunk = int(chunk)
         self.allow_reduction = reduce
+        self.core_moment = bool(core_moment)
+        # observed channels: the criteria, then -|M_core| (a minimum like them)
+        self.channels = self.criteria + ([MOMENT] if self.core_moment and self.model.springs else [])
         self.step_report: dict = {}
         self._criterion_functions = {}
         for name in self.criteria:
@@ -668,7 +684,11 @@ class BatchEvaluator:
         xe = self._embed(x)
         mode = self._mode(xe, t, p, seg)
         rows = []
-        for name in self.criteria:
+        for name in self.channels:
+            if name == MOMENT:
+                M = self.model.functions["disturbance"](xe, t, p, mode)[3:6]
+                rows += [-ca.norm_2(M)] * len(self._evaluated_strapons())
+                continue
             c = self._criterion_functions[name](xe, t, p, mode)
             c = c[0] if isinstance(c, (list, tuple)) else c
             rows += [c[j - 1] for j in self._evaluated_strapons()]
@@ -817,7 +837,7 @@ class BatchEvaluator:
         """Minimum, its time and the first time below the margin of every row."""
         nS = len(self._evaluated_strapons())
         out_min, out_time, out_first, out_final = {}, {}, {}, {}
-        for ci, name in enumerate(self.criteria):
+        for ci, name in enumerate(self.channels):
             mins, tms, firsts = [], [], []
             for r in range(ci * nS, (ci + 1) * nS):
                 cmin, tmin, first = refine_samples(t, C[:, :, r], seg, self.margin)
@@ -956,14 +976,19 @@ def _matrix(result: BatchResult) -> np.ndarray:
 def _scatter(parts, n, ev) -> BatchResult:
     strapons = tuple(ev.model.separating)
     nS = len(strapons)
-    out = [{c: np.full((n, nS), np.nan) for c in ev.criteria} for _ in range(4)]
+    out = [{c: np.full((n, nS), np.nan) for c in ev.channels} for _ in range(4)]
     for idx, values in parts:
         for dst, src in zip(out, values):
-            for c in ev.criteria:
+            for c in ev.channels:
                 # a symmetric ring: strap-on 1's values are every strap-on's
                 dst[c][idx] = src[c] if src[c].shape[1] == nS else np.repeat(src[c], nS, axis=1)
     mins, tms, firsts, finals = out
-    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals)
+    moment = None
+    if ev.core_moment:
+        moment = -mins.pop(MOMENT)[:, 0] if MOMENT in mins else np.zeros(n)
+        for d in (tms, firsts, finals):
+            d.pop(MOMENT, None)
+    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment)
 
 
 def _root(t, d, i) -> float:
@@ -996,7 +1021,10 @@ def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done:
                           *[{c: np.full((n,) + v.shape[1:], np.nan) for c, v in getattr(result, k).items()}
                             for k in names[:3]], result.margin,
                           {c: np.full((n,) + v.shape[1:], np.nan)
-                           for c, v in result.final_clearance.items()})
+                           for c, v in result.final_clearance.items()},
+                          None if result.core_moment_peak is None else np.full(n, np.nan))
+    if result.core_moment_peak is not None:
+        out.core_moment_peak[rows[done]] = result.core_moment_peak[done]
     for k in names:
         for c, v in getattr(result, k).items():
             getattr(out, k)[c][rows[done]] = v[done]

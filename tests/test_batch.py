@@ -93,6 +93,26 @@ def test_per_strapon_differences_agree_with_simulator():
     assert np.all(np.abs(res.min_clearance["zone"][:, 0] - res.min_clearance["zone"][:, 1]) > 1e-5)
 
 
+def test_core_moment_peak_agrees_with_simulator():
+    # an asynchronous release and unequal springs leave a net moment on the
+    # core (a symmetric ring's spring moments cancel); the batch's sampled,
+    # parabola-refined peak must match the simulator's node-refined one
+    problem = designer.load_problem(PROBLEMS / "config-a-spring-design.toml")
+    k0 = problem.mechanism.springs[1].stiffness
+    values = {"mechanism.springs.1.stiffness": k0 * np.array([0.8, 1.0, 1.2]),
+              "strapons.release_delay.1": np.array([0.0, 0.01, 0.02]),
+              "strapons.spring_force_factor.0": np.array([1.0, 0.9, 1.0])}
+    res = BatchEvaluator(problem, ["zone"], core_moment=True).evaluate(values)
+    for i in range(3):
+        s = designer.simulate(problem, estimate_error=False,
+                              values={p: float(v[i]) for p, v in values.items()}).summary
+        peak = s["core"]["peak_disturbance_moment_magnitude"]
+        assert peak > 1.0 or i == 0
+        # 1e-4 relative: RK4 at the chosen step (1e-5 m in clearance) and
+        # the parabola refinement of a smooth peak
+        assert res.core_moment_peak[i] == pytest.approx(peak, rel=1e-4, abs=1e-6)
+
+
 def test_symmetry_reduction_equals_full_state():
     problem = designer.load_problem(PROBLEMS / "config-a-thrusters-3d.toml")
     values = {"mechanism.thrusters.1.thrust": np.linspace(3e3, 15e3, 5),
