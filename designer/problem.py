@@ -259,6 +259,7 @@ class Problem(_Model):
     design: Design | None = None
     scenarios: Scenarios | None = None
     envelope: Envelope | None = None
+    dispersions: dict[str, Any] | None = None
     _source: str = PrivateAttr(default="<dict>")
 
     # ------------------------------------------------------------------
@@ -281,6 +282,16 @@ class Problem(_Model):
 
     def is_separating(self, number: int) -> bool:
         return number in self.separating
+
+    def dispersion_spec(self):
+        """The ``[dispersions]`` section expanded and checked
+        (:class:`designer.dispersions.Dispersions`), or None."""
+        from designer import dispersions
+
+        def fail(path, message):
+            raise ProblemError(path, message, self.source)
+
+        return dispersions.parse(self, fail)
 
 
 # --------------------------------------------------------------------------
@@ -537,6 +548,9 @@ def _check_semantics(p: Problem, raw: dict) -> None:
     from designer import envelope_section as _envelope
 
     _envelope.check(p, fail)
+    from designer import dispersions as _dispersions
+
+    _dispersions.parse(p, fail)
     if p.design is not None:
         _check_design(p, fail)
 

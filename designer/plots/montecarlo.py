@@ -1,0 +1,93 @@
+"""Figures of a Monte Carlo run: the distribution of the minimum clearance
+with the margin, its lower tail, the clearance against each dispersed
+quantity (what drives the collisions), and the core moment's distribution."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from designer.plots import show_or_save
+
+SCATTER_POINTS = 5000
+"""Most samples drawn in a scatter panel (evenly thinned beyond)."""
+
+
+def plot_clearance_distribution(result, *, filename=None):
+    """Histogram of the least minimum clearance per sample, and its
+    empirical distribution function on a log scale (the tail that decides)."""
+    doc = result.document
+    worst = result.arrays["worst"]
+    margin = doc["margin"]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+    bins = min(80, max(10, int(math.sqrt(len(worst)))))
+    ax.hist(worst, bins=bins, color="tab:blue", alpha=0.8)
+    ax.axvline(margin, color="r", ls="--", lw=1, label=f"margin {margin:g} m")
+    ax.set_xlabel("Least minimum clearance over criteria and strap-ons (m)")
+    ax.set_ylabel("Samples")
+    lo, hi = doc["ci95"]
+    ax.set_title(f"{doc['problem']}: P(collision) = {doc['p_collision']:.3g} "
+                 f"[{lo:.2g}, {hi:.2g}] (95 %), n = {doc['samples']}", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    s = np.sort(worst)
+    F = (np.arange(len(s)) + 1) / len(s)
+    bx.semilogy(s, F, color="tab:blue")
+    bx.axvline(margin, color="r", ls="--", lw=1)
+    bx.set_xlabel("Least minimum clearance (m)")
+    bx.set_ylabel("Fraction of samples at or below")
+    bx.grid(alpha=0.3, which="both")
+    return show_or_save(fig, filename)
+
+
+def plot_sensitivity(result, *, filename=None):
+    """Least minimum clearance against each dispersed quantity; collisions red."""
+    values = result.values
+    paths = list(values)
+    worst = result.arrays["worst"]
+    margin = result.document["margin"]
+    n = len(worst)
+    keep = np.arange(n) if n <= SCATTER_POINTS else np.linspace(0, n - 1, SCATTER_POINTS).astype(int)
+    bad = keep[worst[keep] < margin]
+    cols = min(3, len(paths))
+    rows = math.ceil(len(paths) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
+    for ax, path in zip(axes.ravel(), paths):
+        v = values[path]
+        ax.plot(v[keep], worst[keep], ".", ms=2, color="tab:blue", alpha=0.5)
+        ax.plot(v[bad], worst[bad], ".", ms=3, color="tab:red")
+        ax.axhline(margin, color="r", ls="--", lw=1)
+        r = np.corrcoef(v, worst)[0, 1] if np.std(v) > 0 else float("nan")
+        ax.set_title(f"{path}  (r = {r:+.2f})", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in axes.ravel()[len(paths):]:
+        ax.axis("off")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("min clearance (m)", fontsize=8)
+    fig.tight_layout()
+    return show_or_save(fig, filename)
+
+
+def plot_core_moment(result, *, filename=None):
+    """Histogram of the peak mechanism moment on the core per sample."""
+    m = result.arrays["core_moment_peak"]
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.hist(m, bins=min(80, max(10, int(math.sqrt(len(m))))), color="tab:green", alpha=0.8)
+    ax.set_xlabel("Peak disturbance moment on the core (N m)")
+    ax.set_ylabel("Samples")
+    q = result.document["core_moment_peak"]["quantiles"]
+    ax.set_title(f"median {q['0.5']:.4g} N m, 99 % {q['0.99']:.4g} N m", fontsize=9)
+    ax.grid(alpha=0.3)
+    return show_or_save(fig, filename)
+
+
+def montecarlo_figures(result, directory) -> list:
+    """Every Monte Carlo figure, written into ``directory``."""
+    out = [plot_clearance_distribution(result, filename=directory / "montecarlo_clearance.png"),
+           plot_sensitivity(result, filename=directory / "montecarlo_sensitivity.png")]
+    if np.any(result.arrays["core_moment_peak"] > 0):
+        out.append(plot_core_moment(result, filename=directory / "montecarlo_core_moment.png"))
+    return out
