@@ -1,0 +1,76 @@
+"""Figures of a comparison: clearance histories and the mechanism's moment
+on the core, one line per design x scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from designer.plots import show_or_save
+
+_STYLES = ["-", "--", ":", "-."]
+
+
+def _style(result, run) -> dict:
+    """Colour by design, line style by scenario within the design."""
+    names = [d["name"] for d in result.document["designs"]]
+    i = names.index(run.design)
+    k = [r for r in result.runs if r.design == run.design].index(run)
+    return {"color": f"C{i % 10}", "ls": _STYLES[k % len(_STYLES)], "lw": 1.2}
+
+
+def _label(run) -> str:
+    return f"{run.design}: {run.scenario}"
+
+
+def plot_comparison_clearance(result, *, filename=None):
+    """Least clearance over the separating strap-ons [m] against time [s],
+    one panel per criterion, with each design's margin."""
+    crit = result.document["criteria"]
+    fig, axes = plt.subplots(len(crit), 1, figsize=(8, 3.4 * len(crit)), squeeze=False,
+                             sharex=True)
+    for ax, name in zip(axes[:, 0], crit):
+        runs = [r for r in result.runs if name in r.clearance]
+        for run in runs:
+            t, c = run.clearance[name]
+            ax.plot(t, c, label=_label(run), **_style(result, run))
+        for k, margin in enumerate(sorted({r.margin for r in runs})):
+            ax.axhline(margin, color="k", ls=(0, (6, 3 + 2 * k)), lw=0.8,
+                       label=f"margin {margin:g} m")
+        ax.set_ylabel(f"{name} clearance (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel("Time (s)")
+    axes[0, 0].set_title("Clearance, least over the separating strap-ons")
+    return show_or_save(fig, filename)
+
+
+def plot_comparison_moment(result, *, filename=None):
+    """Magnitude of the mechanism's moment on the core [N m] against time
+    [s]; designs whose reaction on the core is not modelled (black box)
+    are named under the axes."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for run in result.runs:
+        if run.moment is not None:
+            t, m = run.moment
+            ax.plot(t, m, label=_label(run), **_style(result, run))
+    skipped = sorted({r.design for r in result.runs if r.moment is None})
+    if skipped:
+        ax.annotate("not modelled (black box): " + ", ".join(skipped), (0, 0),
+                    xycoords="axes fraction", xytext=(0, -34), textcoords="offset points",
+                    fontsize=7, color="0.3")
+    ax.set_xlabel("Time (s)")
+    ax.set_ylabel("Moment on the core (N m)")
+    ax.set_title("Mechanism disturbance moment on the core")
+    ax.grid(alpha=0.3)
+    if any(r.moment is not None for r in result.runs):
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return show_or_save(fig, filename)
+
+
+def comparison_figures(result, directory: Path) -> list[Path]:
+    """Both overlay figures, written into ``directory``."""
+    directory = Path(directory)
+    return [plot_comparison_clearance(result, filename=directory / "comparison_clearance.png"),
+            plot_comparison_moment(result, filename=directory / "comparison_core_moment.png")]
