@@ -69,7 +69,7 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--threads", type=int, default=2,
                     help="cores of a local run without Dask (default 2)")
     mc.add_argument("--out", type=Path, default=None,
-                    help="output folder (default results/<problem name>-montecarlo/); holds the "
+                    help="output folder (default results/<problem name>/); holds the "
                          "checkpoint of an interrupted run")
     mc.add_argument("--json", action="store_true", help="print montecarlo.json to standard output")
     mc.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -194,7 +194,7 @@ def _montecarlo(problem, args) -> int:
     import designer
     from designer.monte_carlo import print_montecarlo
 
-    out = args.out if args.out is not None else Path("results") / f"{problem.name}-montecarlo"
+    out = args.out if args.out is not None else Path("results") / problem.name
     result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
                                  workers=args.workers, scheduler=args.scheduler,
                                  threads=args.threads, checkpoint=out,
