@@ -50,7 +50,7 @@ class Engine:
 
     @classmethod
     def choose(cls, workers: int | None = None, scheduler: str | None = None,
-               threads: int = 2) -> "Engine":
+               threads: int = 2) -> Engine:
         if scheduler is not None and workers is not None:
             raise ValueError("give either workers (a local Dask cluster) or scheduler (a running "
                              "one), not both")

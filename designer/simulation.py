@@ -298,7 +298,10 @@ class Trajectory:
         which histories are tabulated."""
         ev = [e["time"] for e in self.events]
         t = np.concatenate([self.samples, self.breakpoints, ev])
-        return np.unique(t[(t >= 0) & (t <= self.end)])
+        # the last sample is the schedule's end, which the step grid holds
+        # rounded to 1e-12 s: keep it (clipped), do not drop it
+        t = np.minimum(t[(t >= 0) & (t <= self.end + 1e-9)], self.end)
+        return np.unique(t)
 
 
 def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Trajectory:

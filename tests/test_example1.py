@@ -108,3 +108,18 @@ def test_simulate_command_writes_outputs(tmp_path):
     for name in ("clearance.png", "zone.png", "snapshots.png"):
         assert (out / name).stat().st_size > 10_000
     assert not list(out.glob(".*tmp"))  # no temporary files left behind
+
+
+def test_histories_reach_the_end_of_the_window():
+    # a release time off the output grid makes the window end (release +
+    # duration) a float the step grid holds rounded to 1e-12 s: the
+    # clearance history must still end there, not one sample early
+    import designer
+    from tests.conftest import variant
+
+    problem = variant("config-a-example1-case1", {"strapons.release_time": 0.3012})
+    result = designer.simulate(problem, estimate_error=False)
+    end = result.trajectory_solution.end
+    assert end == pytest.approx(0.3012 + problem.problem.duration, abs=1e-12)
+    assert result.clearances["zone"].times[-1] == pytest.approx(end, abs=1e-12)
+    assert result.disturbance_times[-1] == pytest.approx(end, abs=1e-12)
