@@ -94,9 +94,14 @@ def test_margin_multiplier_matches_finite_differences(solved):
     differences of re-solved optima at margin ± 2 mm (to 2 %: the optimum's
     curvature in the margin and the mesh both enter the difference)."""
     eps = 2e-3
-    J = [designer.solve(one_variable(margin=MARGIN + s * eps)).summary["objective"]["value"]
-         for s in (-1, 1)]
-    fd = (J[1] - J[0]) / (2 * eps)
+    J, m = [], []
+    for s in (-1, 1):
+        out = designer.solve(one_variable(margin=MARGIN + s * eps)).summary
+        J.append(out["objective"]["value"])
+        # the NLP's own margin: the margin plus the back-off that closed
+        # the clearance's dip between collocation points
+        m.append(MARGIN + s * eps + out["mesh_history"][-1]["margin_backoff"])
+    fd = (J[1] - J[0]) / (m[1] - m[0])
     assert solved.summary["sensitivity"]["objective_per_margin"] == pytest.approx(fd, rel=0.02)
 
 

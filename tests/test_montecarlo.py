@@ -74,8 +74,9 @@ def test_distributions_and_correlation():
     top = d["mechanism.thrusters.0.thrust"]
     bottom = d["mechanism.thrusters.1.thrust"]
     # normal: mean the problem's value, sigma as given (4 standard errors)
-    assert np.mean(top) == pytest.approx(p.mechanism.thrusters[0].thrust, abs=4 * 55 / math.sqrt(n))
-    assert np.std(top) == pytest.approx(55.0, rel=4 / math.sqrt(2 * n))
+    sigma = next(q.sigma for q in spec.quantities if q.path == "mechanism.thrusters.0.thrust")
+    assert np.mean(top) == pytest.approx(p.mechanism.thrusters[0].thrust, abs=4 * sigma / math.sqrt(n))
+    assert np.std(top) == pytest.approx(sigma, rel=4 / math.sqrt(2 * n))
     # Gaussian copula on two normals: the value correlation is the coefficient
     assert np.corrcoef(top, bottom)[0, 1] == pytest.approx(0.5, abs=4 * (1 - 0.25) / math.sqrt(n))
     # truncated normal inside its bounds; uniform fills its range

@@ -140,7 +140,8 @@ def total_impulse(model, p) -> ca.MX:
 
 
 def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
-              verbose: bool = False, warm: dict | None = None) -> NLPSolution:
+              verbose: bool = False, warm: dict | None = None,
+              backoff: float = 0.0) -> NLPSolution:
     """Transcribe and solve the design NLP.
 
     Parameters
@@ -154,12 +155,16 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     intervals : int
         Collocation intervals over the window (shared among the phases in
         proportion to their length, at least 2 each).
+    backoff : float
+        m added to the margin in the NLP's clearance constraints (covers
+        the clearance's dip between collocation points, measured by the
+        verification).
     """
     spec = problem.design
     cm = compiled_model(problem)
     model = cm.model
     fns = cm.functions
-    margin = spec.margin if spec.margin is not None else problem.clearance.margin
+    margin = (spec.margin if spec.margin is not None else problem.clearance.margin) + backoff
     scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
     smooth_fn, labels = build_smooth(model, spec.criteria)
     zone_fn = zone_criterion.build(model)

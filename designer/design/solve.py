@@ -6,8 +6,13 @@
 3. Write the optimum into the problem (``design.toml``) and re-simulate
    every scenario with the exact criteria. A margin violated by more than
    1 mm refines the mesh (doubles the intervals) and solves again, up to
-   ``transcription.max_refinements`` times; a design that still fails is
-   reported as not verified — never as a silent success.
+   ``transcription.max_refinements`` times. A margin missed by less (the
+   clearance dipping between collocation points, typically micrometres)
+   is closed by a back-off: the NLP's margin is raised by 1.25 times the
+   shortfall and the problem solved again from the optimum, at most
+   :data:`BACKOFF_TRIES` times. ``verified`` means every margin is kept
+   exactly; a design that is not is reported as such — never as a silent
+   success.
 """
 
 from __future__ import annotations
@@ -22,7 +27,12 @@ from designer.design.nlp import NLPSolution, expand_linked, solve_nlp
 from designer.model.parameters import editable_data, set_path
 from designer.problem import problem_from_dict
 
-VERIFY_TOL = 1e-3  # m: the re-simulation may fall below the margin by this much
+VERIFY_TOL = 1e-3
+"""m: a shortfall below this is closed by a back-off, beyond it by mesh refinement."""
+BACKOFF_TRIES = 3
+BACKOFF_FACTOR = 1.25
+"""The back-off adds this times the shortfall (+1 µm): the dip between
+collocation points barely changes with it, so a little over one suffices."""
 
 
 @dataclass
@@ -126,7 +136,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     DesignResult
         ``result.summary["status"]`` is "optimal", "infeasible" or "failed";
         ``result.summary["verified"]`` is true only when every scenario's
-        re-simulation keeps every margin (to 1 mm).
+        re-simulation keeps every margin.
     """
     spec = problem.design
     if spec is None:
@@ -145,8 +155,11 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
                   for values in scenarios]
     history = []
     warm = None
-    for attempt in range(spec.transcription.max_refinements + 1):
-        sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm)
+    backoff = 0.0
+    refinements = backoffs = 0
+    while True:
+        sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm,
+                        backoff=backoff)
         data = editable_data(problem)
         for path, value in expand_linked(spec.variables, sol.variables).items():
             data = set_path(data, path, value)
@@ -154,13 +167,21 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
-        verified = sol.status == "optimal" and worst >= margin - VERIFY_TOL
+        verified = sol.status == "optimal" and worst >= margin
         history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
-                        "objective": sol.objective, "worst_clearance_sim": worst})
+                        "objective": sol.objective, "worst_clearance_sim": worst,
+                        "margin_backoff": backoff})
         if verified or sol.status != "optimal":
             break
-        intervals *= 2
         warm = sol.variables
+        if worst >= margin - VERIFY_TOL and backoffs < BACKOFF_TRIES:
+            backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
+            backoffs += 1
+        elif refinements < spec.transcription.max_refinements:
+            intervals *= 2
+            refinements += 1
+        else:
+            break
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
@@ -175,7 +196,7 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
         if verification:
             sim = _min_clearances(verification[i])
             entry["min_clearance_sim"] = {c: sim[c] for c in spec.criteria}
-            entry["margin_kept_sim"] = bool(min(sim[c] for c in spec.criteria) >= margin - VERIFY_TOL)
+            entry["margin_kept_sim"] = bool(min(sim[c] for c in spec.criteria) >= margin)
             entry["peak_core_moment_sim"] = verification[i].summary["core"][
                 "peak_disturbance_moment_magnitude"]
         scen.append(entry)
