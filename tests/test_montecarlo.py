@@ -198,6 +198,22 @@ def test_identical_whatever_the_blocks_and_workers():
         assert a.document[key] == c.document[key]
 
 
+def test_existing_dask_cluster_by_address():
+    # --scheduler ADDRESS: the path for users who outgrow one machine
+    import logging
+
+    from distributed import LocalCluster
+
+    problem = designer.load_problem(MC)
+    a = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        b = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False,
+                                scheduler=cluster.scheduler_address)
+    assert b.document["engine"]["kind"] == "dask"
+    _arrays_equal(a.arrays, b.arrays)
+
+
 def test_resume_after_interruption_equals_uninterrupted(tmp_path):
     problem = designer.load_problem(MC)
     whole = designer.montecarlo(problem, samples=500, block=100, worst=0, progress=False)
