@@ -39,8 +39,14 @@ def jit_enabled() -> bool:
 def native(f: ca.Function) -> ca.Function:
     """``f`` compiled to a shared library (cached), or ``f`` itself when
     compilation is disabled or fails."""
+    return native_library(f)[0]
+
+
+def native_library(f: ca.Function) -> tuple[ca.Function, Path | None]:
+    """:func:`native` and the shared library it loaded (None when ``f`` runs
+    in CasADi's virtual machine)."""
     if not jit_enabled():
-        return f
+        return f, None
     try:
         with tempfile.TemporaryDirectory() as tmp:
             gen = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
@@ -60,9 +66,9 @@ def native(f: ca.Function) -> ca.Function:
                 os.close(fd)
                 shutil.copyfile(out, staged)
                 os.replace(staged, lib)
-        return ca.external(f.name(), str(lib))
+        return ca.external(f.name(), str(lib)), lib
     except (OSError, subprocess.CalledProcessError, RuntimeError):
-        return f
+        return f, None
 
 
 class FastCall:

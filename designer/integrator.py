@@ -31,13 +31,16 @@ def _combine(coefficients, stages):
     return out
 
 
-def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853") -> ca.Function:
-    """``step(x, t, h, p, tol) -> (x_new, error, F)`` of DOP853 in ``mode``.
+def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853",
+                observe: ca.Function | None = None) -> ca.Function:
+    """``step(x, t, h, p, tol) -> (x_new, error, F[, g])`` of DOP853 in ``mode``.
 
     ``error`` is Hairer's scaled norm of the embedded 5th/3rd-order error
     estimates with relative and absolute tolerance ``tol`` (accept the step
     when it is below 1); ``F`` (7 x nx) holds the dense-output coefficients
-    evaluated by :func:`dense_output`.
+    evaluated by :func:`dense_output`; ``g`` is ``observe(x_new, t + h, p,
+    mode)`` when ``observe`` is given (the springs' deflections at the
+    step's end, watched by :mod:`designer.driver`).
     """
     nx = rhs.size1_in(0)
     x = ca.SX.sym("x", nx)
@@ -71,8 +74,13 @@ def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853") -> ca.
     e5 = ca.sumsqr(err5 / scale)
     e3 = ca.sumsqr(err3 / scale)
     error = ca.fabs(h) * e5 / ca.sqrt(ca.fmax((e5 + 0.01 * e3) * nx, 1e-300))
-    return ca.Function(name, [x, t, h, p, tol], [x_new, error, ca.vertcat(*[v.T for v in F])],
-                       ["x", "t", "h", "p", "tol"], ["x_new", "error", "F"], {"cse": True})
+    outputs = [x_new, error, ca.vertcat(*[v.T for v in F])]
+    names = ["x_new", "error", "F"]
+    if observe is not None:
+        outputs.append(observe(x_new, t + h, p, mode))
+        names.append("g")
+    return ca.Function(name, [x, t, h, p, tol], outputs, ["x", "t", "h", "p", "tol"], names,
+                       {"cse": True})
 
 
 def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from designer.compile import FastCall, native
+from designer.compile import FastCall, native, native_library
 from designer.errors import SolverError
 from designer.integrator import (MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output, dense_weights,
                                  dop853_step)
@@ -43,9 +43,27 @@ class CompiledModel:
 
     def step(self, mode: np.ndarray) -> FastCall:
         """The DOP853 step specialised to ``mode``, compiled (once per mode)."""
+        return self._step(mode)[0]
+
+    def driver(self, mode: np.ndarray):
+        """The C loop over that step (:class:`designer.driver.SegmentDriver`),
+        or None without a compiler."""
+        return self._step(mode)[1]
+
+    def _step(self, mode: np.ndarray) -> tuple:
         key = tuple(mode.astype(int))
         if key not in self._steps:
-            self._steps[key] = FastCall(native(dop853_step(self.functions["rhs"], mode)))
+            from designer.driver import SegmentDriver, _library
+
+            springs = bool(self.model.springs)
+            symbolic = dop853_step(self.functions["rhs"], mode,
+                                   observe=self.functions["deflection"] if springs else None)
+            step, lib = native_library(symbolic)
+            driver = None
+            if lib is not None and _library() is not None:
+                ng = self.functions["deflection"].size1_out(0) if springs else 0
+                driver = SegmentDriver(step, lib, self.model.nx, ng)
+            self._steps[key] = (FastCall(step), driver)
         return self._steps[key]
 
     def fast(self, name: str) -> FastCall:
@@ -141,21 +159,38 @@ def event_time(model: SeparationModel, p, event):
     ``black_box_end`` (strap-on j), ``table`` (node k of the core's
     attitude table).
     """
-    kind, j, k = event
-    par = lambda path: p[model.index[path]]  # noqa: E731
-    if j is not None:
-        release = par("strapons.release_time") + par(f"strapons.release_delay.{j - 1}")
-    if kind == "release":
-        return release
-    if kind == "ignition":
-        return release + par(f"mechanism.thrusters.{k}.burn.0")
-    if kind == "cutoff":
-        return release + par(f"mechanism.thrusters.{k}.burn.1")
-    if kind == "black_box_end":
-        return release + par("mechanism.duration")
-    if kind == "table":
-        return par(f"core.attitude_table.time.{k}")
-    raise ValueError(f"unknown time event {kind!r}")
+    first, *rest = _event_terms(model, event)
+    out = p[first]
+    for i in rest:
+        out = out + p[i]
+    return out
+
+
+def _event_terms(model: SeparationModel, event) -> tuple:
+    """Every event time is a sum of parameters: their indices, in the order
+    they are added (cached on the model; the simulator asks for them on
+    every run)."""
+    cache = model.__dict__.setdefault("_event_terms", {})
+    if event not in cache:
+        kind, j, k = event
+        index = model.index
+        release = ()
+        if j is not None:
+            release = (index["strapons.release_time"], index[f"strapons.release_delay.{j - 1}"])
+        if kind == "release":
+            terms = release
+        elif kind == "ignition":
+            terms = release + (index[f"mechanism.thrusters.{k}.burn.0"],)
+        elif kind == "cutoff":
+            terms = release + (index[f"mechanism.thrusters.{k}.burn.1"],)
+        elif kind == "black_box_end":
+            terms = release + (index["mechanism.duration"],)
+        elif kind == "table":
+            terms = (index[f"core.attitude_table.time.{k}"],)
+        else:
+            raise ValueError(f"unknown time event {kind!r}")
+        cache[event] = terms
+    return cache[event]
 
 
 def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
@@ -260,6 +295,16 @@ class Trajectory:
         switch time the values after it (right-continuous). ``columns``
         restricts the state to some of its entries."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        fast = None
+        if len(t) > 1 and np.all(t[1:] >= t[:-1]):
+            from designer.driver import dense_states
+
+            fast = dense_states(self.t0, self.h, self.y0, self.F, t,
+                                np.arange(self.y0.shape[1])[columns if columns is not None else
+                                                            slice(None)])
+        if fast is not None:
+            x, idx = fast
+            return x, self.mode[idx]
         idx = self._step_index(t)
         s = (t - self.t0[idx]) / self.h[idx]
         W = dense_weights(s)
@@ -304,7 +349,8 @@ class Trajectory:
         return np.unique(t)
 
 
-def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Trajectory:
+def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
+              use_driver: bool = True) -> Trajectory:
     """Integrate one run of the hybrid model.
 
     Parameters
@@ -314,6 +360,9 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
         Parameter vector (see :class:`designer.model.dynamics.SeparationModel`).
     rtol : float
         Relative and absolute local error tolerance of DOP853 (SI units).
+    use_driver : bool
+        Run the step loop in C (:mod:`designer.driver`) when it is
+        compiled; False runs the same loop in Python (identical results).
 
     Raises
     ------
@@ -324,13 +373,13 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
     sched = schedule(model, p)
     deflection = compiled.fast("deflection")
     L = model.modes
-    grid = sorted(set(np.round([0.0, *sched.breakpoints(), sched.end], 12)))
+    grid = sorted(set(np.round(np.array([0.0, *sched.breakpoints(), sched.end]), 12).tolist()))
     grid = [t for t in grid if t <= sched.end + _MERGE]
     nx = model.nx
 
-    x = model.initial_state()
+    x = np.array(model.initial_state(), dtype=float)
     mode = np.zeros(L.size)
-    steps: list[tuple] = []
+    steps = _Steps()
     events: list[dict] = []
     released: set[int] = set()
     h_try = min(0.05, sched.end)
@@ -341,45 +390,92 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL) -> Tra
                 x = compiled.fast(f"release_{j}")(x, t, p, mode, float(sched.impulsive))[0].copy()
                 released.add(j)
                 mode[L.released(j)] = 1.0
-                delta = deflection(x, t, p, mode)[0]
+                delta = deflection(x, t, p, mode)[0] if model.springs else ()
                 for k in range(len(model.springs)):
                     i = (j - 1) * len(model.springs) + k
                     mode[L.contact(j, k)] = 1.0 if delta[i] > 0 else 0.0
         t_next = grid[g + 1]
         mode = time_modes(model, sched, 0.5 * (t + t_next), mode)
-        step = compiled.step(mode)
         while t < t_next - _MERGE:
-            h = min(h_try, t_next - t)
-            while True:
-                x_out, en_out, F_out = step(x, t, h, p, rtol)
-                en = float(en_out[0])
-                if en < 1:
-                    factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
-                    x_new, F = x_out.copy(), F_out.reshape(nx, 7).T.copy()
-                    break
-                h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
-                if h < 1e-12:
+            driver = compiled.driver(mode) if use_driver else None
+            if driver is not None:
+                # the C loop runs the steps up to the segment's end or to the
+                # first step that ends across a spring's contact boundary
+                status, t, h_try, block = driver.run(x, t, t_next, h_try, p, rtol, _MERGE, SAFETY,
+                                                     MIN_FACTOR, MAX_FACTOR, _watch(model, mode))
+                steps.add_block(block, mode)
+                if status in (0, 2):
+                    continue
+                if status < 0:
                     raise SolverError(f"integration step collapsed at t = {t:.6g} s")
-            to_end = h == t_next - t  # after any rejection: only an accepted step counts
+                h, factor, to_end = driver.pending
+                x_new = driver.x_new.copy()
+                F = driver.F_pending.reshape(nx, 7).T.copy()
+                to_end = bool(to_end)
+            else:
+                step = compiled.step(mode)
+                h = min(h_try, t_next - t)
+                while True:
+                    x_out, en_out, F_out = step(x, t, h, p, rtol)[:3]
+                    en = float(en_out[0])
+                    if en < 1:
+                        factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
+                        x_new, F = x_out.copy(), F_out.reshape(nx, 7).T.copy()
+                        break
+                    h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
+                    if h < 1e-12:
+                        raise SolverError(f"integration step collapsed at t = {t:.6g} s")
+                to_end = h == t_next - t  # after any rejection: only an accepted step counts
             event = _first_spring_event(model, deflection, x, t, h, F, x_new, p, mode)
             if event is None:
-                steps.append((t, t + h, h, x, F, mode.copy()))
+                steps.add(t, t + h, h, x, F, mode)
                 x, t = x_new, (t_next if to_end else t + h)
                 if not to_end:  # a step cut short by the grid says nothing of h
                     h_try = h * factor
                 continue
             t_ev, x_ev, toggles = event
-            steps.append((t, t_ev, h, x, F, mode.copy()))
+            steps.add(t, t_ev, h, x, F, mode)
             for j, k in toggles:
                 idx = L.contact(j, k)
                 mode[idx] = 1.0 - mode[idx]
                 events.append({"time": float(t_ev), "strapon": j, "spring": k,
                                "kind": "contact" if mode[idx] else "separation"})
-            step = compiled.step(mode)
-            x, t = x_ev, t_ev
-    t0, t1, hh, y0, FF, modes = (np.array(a) for a in zip(*steps))
+            x, t = np.array(x_ev, dtype=float), t_ev
+    t0, t1, hh, y0, FF, modes = steps.arrays()
     return Trajectory(compiled, p, t0, t1, hh, y0, FF, modes, sched.samples, events,
                       np.array(sorted(sched.breakpoints())))
+
+
+class _Steps:
+    """Accepted steps, gathered one by one (Python loop) or in blocks (C loop)."""
+
+    def __init__(self):
+        self.parts: list[tuple] = []
+
+    def add(self, t0, t1, h, y0, F, mode) -> None:
+        self.parts.append((np.array([t0]), np.array([t1]), np.array([h]), np.array(y0)[None],
+                           np.asarray(F)[None], mode[None].copy()))
+
+    def add_block(self, block, mode) -> None:
+        if len(block[0]):
+            self.parts.append((*block, np.repeat(mode[None], len(block[0]), axis=0)))
+
+    def arrays(self) -> tuple:
+        return tuple(np.concatenate(a) for a in zip(*self.parts))
+
+
+def _watch(model, mode) -> np.ndarray:
+    """Per deflection entry (strap-on j, spring k): +1 while in contact (the
+    deflection must stay > 0), -1 while not (must stay <= 0), 0 for a
+    strap-on not released."""
+    L = model.modes
+    ns = len(model.springs)
+    sign = np.zeros(model.n * ns)
+    for j in model.separating:
+        if mode[L.released(j)]:
+            for k in range(ns):
+                sign[(j - 1) * ns + k] = 1.0 if mode[L.contact(j, k)] > 0 else -1.0
+    return sign
 
 
 def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):

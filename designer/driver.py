@@ -1,0 +1,262 @@
+"""The adaptive DOP853 loop in C: whole segments of steps in one call.
+
+The single-case simulator (:func:`designer.simulation.integrate`) spends
+most of its time not in the model but in Python between steps. Here the
+loop of one segment (a stretch of the window with a fixed hybrid mode) —
+step-size control, rejections, recording the accepted steps — runs in a
+small C function that calls the compiled DOP853 step of
+:func:`designer.integrator.dop853_step` through its function pointer.
+
+It does exactly what the Python loop does, with the same floating-point
+operations in the same order, so both give identical trajectories (tested).
+Spring contact changes stay in Python: the step also returns the springs'
+deflections at its end, and the C loop hands back any step whose end puts
+a watched deflection on the other side of zero, unrecorded, for the caller
+to locate the event by Brent's method (as before).
+
+The C source is compiled once with the system's compiler and cached like
+the model's functions (:mod:`designer.compile`); without a compiler, or
+with ``DESIGNER_JIT=0``, :func:`segment_driver` returns None and the
+Python loop runs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from designer.compile import CFLAGS, cache_dir, jit_enabled
+
+SOURCE = r"""
+#include <math.h>
+#include <string.h>
+
+typedef long long casadi_int;
+typedef int (*casadi_fn)(const double** arg, double** res, casadi_int* iw, double* w, int mem);
+
+/* DOP853 steps of `fptr` (inputs x, t, h, p, tol; outputs x_new, error,
+   F (7 nx), g (ng)) from t to t_end.
+   Returns 0 at t_end; 1 when an accepted step ends with a watched g on the
+   other side of zero (sign[i] = +1: must stay > 0, -1: must stay <= 0,
+   0: not watched): that step is not recorded, pending = {h, factor,
+   to_end}; 2 when `cap` steps are recorded; -1 when the step collapsed;
+   -2 when the step function failed. */
+int dop853_segment(void* fptr, const double** arg, double** res, casadi_int* iw, double* w,
+                   int nx, int ng, const double* p, double* x, double* state,
+                   double t_end, double rtol, double merge, double safety,
+                   double min_factor, double max_factor, const double* sign, int cap,
+                   double* out_t0, double* out_t1, double* out_h, double* out_y0,
+                   double* out_F, int* n_out, double* x_new, double* err, double* F,
+                   double* g, double* pending)
+{
+    casadi_fn step = (casadi_fn)fptr;
+    double t = state[0], h_try = state[1], tt, hh, tol = rtol;
+    int n = 0, i;
+    arg[0] = x; arg[1] = &tt; arg[2] = &hh; arg[3] = p; arg[4] = &tol;
+    res[0] = x_new; res[1] = err; res[2] = F; res[3] = ng ? g : 0;
+    *n_out = 0;
+    while (t < t_end - merge) {
+        double h = fmin(h_try, t_end - t), factor, en;
+        int to_end, crossed = 0;
+        if (n == cap) { state[0] = t; state[1] = h_try; *n_out = n; return 2; }
+        for (;;) {
+            tt = t; hh = h;
+            if (step(arg, res, iw, w, 0)) return -2;
+            en = err[0];
+            if (en < 1) {
+                factor = en == 0 ? max_factor : fmin(max_factor, safety * pow(en, -1.0 / 8));
+                break;
+            }
+            h *= fmax(min_factor, safety * pow(en, -1.0 / 8));
+            if (h < 1e-12) { state[0] = t; state[1] = h_try; *n_out = n; return -1; }
+        }
+        to_end = h == t_end - t;
+        for (i = 0; i < ng; i++)
+            if (sign[i] != 0 && ((sign[i] > 0) != (g[i] > 0))) crossed = 1;
+        if (crossed) {
+            pending[0] = h; pending[1] = factor; pending[2] = to_end;
+            state[0] = t; state[1] = h_try; *n_out = n;
+            return 1;
+        }
+        out_t0[n] = t; out_t1[n] = t + h; out_h[n] = h;
+        memcpy(out_y0 + (size_t)n * nx, x, sizeof(double) * nx);
+        memcpy(out_F + (size_t)n * 7 * nx, F, sizeof(double) * 7 * nx);
+        n++;
+        memcpy(x, x_new, sizeof(double) * nx);
+        t = to_end ? t_end : t + h;
+        if (!to_end) h_try = h * factor;  /* a step cut short by the grid says nothing of h */
+    }
+    state[0] = t; state[1] = h_try; *n_out = n;
+    return 0;
+}
+
+/* Dense output of n recorded steps (t0, h, y0 (n nx), F (n 7 nx)) at m
+   sorted times t, columns cols of the state: out (m nc); idx (m) the step
+   of each time (the last with t0 <= t, right-continuous at switches). */
+void dop853_dense(const double* t0, const double* h, const double* y0, const double* F,
+                  int n, int nx, const double* t, int m, const int* cols, int nc,
+                  double* out, int* idx)
+{
+    int i = 0, r, c, k;
+    double w[7];
+    for (r = 0; r < m; r++) {
+        double s, u;
+        const double *Fi, *yi;
+        while (i > 0 && t0[i] > t[r]) i--;
+        while (i + 1 < n && t0[i + 1] <= t[r]) i++;
+        idx[r] = i;
+        s = (t[r] - t0[i]) / h[i];
+        u = 1 - s;
+        w[0] = s; w[1] = s * u; w[2] = w[1] * s; w[3] = w[2] * u;
+        w[4] = w[3] * s; w[5] = w[4] * u; w[6] = w[5] * s;
+        Fi = F + (size_t)i * 7 * nx;
+        yi = y0 + (size_t)i * nx;
+        for (c = 0; c < nc; c++) {
+            double v = 0;
+            for (k = 0; k < 7; k++) v += w[k] * Fi[k * nx + cols[c]];
+            out[(size_t)r * nc + c] = v + yi[cols[c]];
+        }
+    }
+}
+"""
+
+CAP = 512
+"""Steps recorded per call (a longer segment takes several calls)."""
+
+_LIBRARY: list = []
+
+
+def _library():
+    """The compiled driver (cached on disk by the hash of its source), or None."""
+    if _LIBRARY:
+        return _LIBRARY[0]
+    lib = None
+    if jit_enabled():
+        try:
+            digest = hashlib.sha256((SOURCE + " ".join(CFLAGS)).encode()).hexdigest()[:24]
+            path = cache_dir() / f"dop853_driver-{digest}.so"
+            if not path.exists():
+                path.parent.mkdir(parents=True, exist_ok=True)
+                with tempfile.TemporaryDirectory() as tmp:
+                    c_file = Path(tmp, "driver.c")
+                    c_file.write_text(SOURCE)
+                    out = Path(tmp, "out.so")
+                    subprocess.run(["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
+                                   check=True, capture_output=True)
+                    # atomic: another process may be compiling it too
+                    fd, staged = tempfile.mkstemp(dir=path.parent, suffix=".so.tmp")
+                    os.close(fd)
+                    shutil.copyfile(out, staged)
+                    os.replace(staged, path)
+            lib = ctypes.CDLL(str(path))
+            lib.dop853_segment.restype = ctypes.c_int
+            P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
+            lib.dop853_segment.argtypes = [P, P, P, P, P, I, I, P, P, P, D, D, D, D, D, D, P, I,
+                                           P, P, P, P, P, P, P, P, P, P, P]
+            lib.dop853_dense.restype = None
+            lib.dop853_dense.argtypes = [P, P, P, P, I, I, P, I, P, I, P, P]
+        except (OSError, subprocess.CalledProcessError):
+            lib = None
+    _LIBRARY.append(lib)
+    return lib
+
+
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+class SegmentDriver:
+    """Runs segments of DOP853 steps of one compiled step function in C.
+
+    Parameters
+    ----------
+    step : casadi.Function
+        The native step (a ``ca.external`` of a compiled library).
+    library : Path
+        Its shared library.
+    nx, ng : int
+        State size; number of watched outputs ``g`` (deflections), 0 if none.
+    """
+
+    def __init__(self, step, library: Path, nx: int, ng: int):
+        self.lib = _library()
+        handle = ctypes.CDLL(str(library))
+        self.fptr = ctypes.cast(getattr(handle, step.name()), ctypes.c_void_p)
+        self._handle = handle  # keeps the library loaded
+        self.nx, self.ng = nx, ng
+        self.arg = (ctypes.c_void_p * max(step.sz_arg(), 5))()
+        self.res = (ctypes.c_void_p * max(step.sz_res(), 4))()
+        self.iw = np.zeros(max(step.sz_iw(), 1), dtype=np.int64)
+        self.w = np.zeros(max(step.sz_w(), 1))
+        self.t0, self.t1, self.h = np.empty(CAP), np.empty(CAP), np.empty(CAP)
+        self.y0 = np.empty((CAP, nx))
+        self.F = np.empty((CAP, 7 * nx))
+        self.x_new, self.err = np.empty(nx), np.empty(1)
+        self.F_pending, self.g = np.empty(7 * nx), np.empty(max(ng, 1))
+        self.pending = np.empty(3)
+        self.state = np.empty(2)
+        self.n = np.zeros(1, dtype=np.intc)
+        self.no_watch = np.zeros(1)
+        # addresses of the buffers, fixed for the driver's life
+        self._fixed = [ctypes.addressof(self.arg), ctypes.addressof(self.res), _ptr(self.iw),
+                       _ptr(self.w)]
+        self._outputs = [_ptr(a) for a in (self.t0, self.t1, self.h, self.y0, self.F, self.n,
+                                           self.x_new, self.err, self.F_pending, self.g,
+                                           self.pending)]
+
+    def run(self, x: np.ndarray, t: float, t_end: float, h_try: float, p: np.ndarray,
+            rtol: float, merge: float, safety: float, min_factor: float, max_factor: float,
+            sign: np.ndarray):
+        """One call: integrate from ``t`` (state ``x``, updated in place)
+        toward ``t_end``.
+
+        Returns
+        -------
+        status : int
+            As the C function (0 end, 1 pending crossing, 2 buffer full,
+            -1 collapse, -2 failure).
+        t, h_try : float
+            Where it stopped and the next step to try.
+        steps : tuple of ndarray
+            ``(t0, t1, h, y0, F)`` of the recorded steps (copies; ``F`` as
+            (n, 7, nx)).
+        """
+        self.state[0], self.state[1] = t, h_try
+        sign = np.ascontiguousarray(sign, dtype=float) if self.ng else self.no_watch
+        p = np.ascontiguousarray(p, dtype=float)
+        if not (x.flags.c_contiguous and x.dtype == np.float64):
+            raise TypeError("x must be a contiguous float64 array (it is updated in place)")
+        status = self.lib.dop853_segment(
+            self.fptr.value, *self._fixed, self.nx, self.ng, _ptr(p), _ptr(x), _ptr(self.state),
+            t_end, rtol, merge, safety, min_factor, max_factor, _ptr(sign), CAP, *self._outputs)
+        n = int(self.n[0])
+        steps = (self.t0[:n].copy(), self.t1[:n].copy(), self.h[:n].copy(), self.y0[:n].copy(),
+                 self.F[:n].reshape(n, self.nx, 7).transpose(0, 2, 1).copy())
+        return status, float(self.state[0]), float(self.state[1]), steps
+
+
+def dense_states(t0, h, y0, F, t, columns) -> tuple[np.ndarray, np.ndarray] | None:
+    """Dense output of recorded steps at sorted times ``t`` (m,) for state
+    ``columns``: states (m, len(columns)) and the step of each time, by
+    the C loop; None without the compiled library."""
+    lib = _library()
+    if lib is None:
+        return None
+    m = len(t)
+    cols = np.ascontiguousarray(columns, dtype=np.intc)
+    out = np.empty((m, len(cols)))
+    idx = np.empty(m, dtype=np.intc)
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t0, h, y0, F, t)]
+    lib.dop853_dense(*[_ptr(a) for a in arrays[:4]], len(t0), y0.shape[1], _ptr(arrays[4]), m,
+                     _ptr(cols), len(cols), _ptr(out), _ptr(idx))
+    return out, idx
+
+
+__all__ = ["SOURCE", "SegmentDriver", "dense_states"]
