@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from designer.compile import CFLAGS, cache_dir, jit_enabled
+from designer.compile import cache_dir, jit_enabled
 
 SOURCE = r"""
 #include <math.h>
@@ -87,7 +87,12 @@ int dop853_segment(void* fptr, const double** arg, double** res, casadi_int* iw,
         }
         out_t0[n] = t; out_t1[n] = t + h; out_h[n] = h;
         memcpy(out_y0 + (size_t)n * nx, x, sizeof(double) * nx);
-        memcpy(out_F + (size_t)n * 7 * nx, F, sizeof(double) * 7 * nx);
+        {   /* F is column-major (7, nx): stored row-major, as the trajectory keeps it */
+            double* o = out_F + (size_t)n * 7 * nx;
+            int r, c;
+            for (r = 0; r < 7; r++)
+                for (c = 0; c < nx; c++) o[r * nx + c] = F[r + 7 * c];
+        }
         n++;
         memcpy(x, x_new, sizeof(double) * nx);
         t = to_end ? t_end : t + h;
@@ -97,35 +102,57 @@ int dop853_segment(void* fptr, const double** arg, double** res, casadi_int* iw,
     return 0;
 }
 
+/* dop853_segment with its arguments packed in three arrays (one cheap
+   call from Python): pointers, doubles, ints, in the order above. */
+int dop853_segment_packed(void** a, const double* d, const int* k)
+{
+    return dop853_segment(a[0], (const double**)a[1], (double**)a[2], (casadi_int*)a[3],
+                          (double*)a[4], k[0], k[1], (const double*)a[5], (double*)a[6],
+                          (double*)a[7], d[0], d[1], d[2], d[3], d[4], d[5],
+                          (const double*)a[8], k[2], (double*)a[9], (double*)a[10],
+                          (double*)a[11], (double*)a[12], (double*)a[13], (int*)a[14],
+                          (double*)a[15], (double*)a[16], (double*)a[17], (double*)a[18],
+                          (double*)a[19]);
+}
+
 /* Dense output of n recorded steps (t0, h, y0 (n nx), F (n 7 nx)) at m
-   sorted times t, columns cols of the state: out (m nc); idx (m) the step
-   of each time (the last with t0 <= t, right-continuous at switches). */
+   times t (any order), columns cols of the state (nc <= 64 at a time):
+   out (m nc); idx (m) the step of each time (the last with t0 <= t,
+   right-continuous at switches; the first step before it). */
 void dop853_dense(const double* t0, const double* h, const double* y0, const double* F,
                   int n, int nx, const double* t, int m, const int* cols, int nc,
-                  double* out, int* idx)
+                  double* out, long long* idx)
 {
-    int i = 0, r, c, k;
-    double w[7];
+    int i = 0, last = -1, r, c, k;
+    double w[7], G[7][64], Y[64], acc[64];
     for (r = 0; r < m; r++) {
-        double s, u;
-        const double *Fi, *yi;
+        double s, u, *o = out + (size_t)r * nc;
         while (i > 0 && t0[i] > t[r]) i--;
         while (i + 1 < n && t0[i + 1] <= t[r]) i++;
         idx[r] = i;
+        if (i != last) {  /* this step's coefficients of the wanted columns, contiguous */
+            const double *Fi = F + (size_t)i * 7 * nx, *yi = y0 + (size_t)i * nx;
+            for (k = 0; k < 7; k++)
+                for (c = 0; c < nc; c++) G[k][c] = Fi[k * nx + cols[c]];
+            for (c = 0; c < nc; c++) Y[c] = yi[cols[c]];
+            last = i;
+        }
         s = (t[r] - t0[i]) / h[i];
         u = 1 - s;
         w[0] = s; w[1] = s * u; w[2] = w[1] * s; w[3] = w[2] * u;
         w[4] = w[3] * s; w[5] = w[4] * u; w[6] = w[5] * s;
-        Fi = F + (size_t)i * 7 * nx;
-        yi = y0 + (size_t)i * nx;
-        for (c = 0; c < nc; c++) {
-            double v = 0;
-            for (k = 0; k < 7; k++) v += w[k] * Fi[k * nx + cols[c]];
-            out[(size_t)r * nc + c] = v + yi[cols[c]];
-        }
+        for (c = 0; c < nc; c++) acc[c] = Y[c];
+        for (k = 0; k < 7; k++)
+            for (c = 0; c < nc; c++) acc[c] += w[k] * G[k][c];
+        memcpy(o, acc, sizeof(double) * nc);
     }
 }
 """
+
+DRIVER_CFLAGS = ["-O3", "-fPIC", "-shared"]
+"""-O3 (vectorised loops) without any flag that changes floating-point
+semantics: every element is still computed by the same operations in the
+same order."""
 
 CAP = 512
 """Steps recorded per call (a longer segment takes several calls)."""
@@ -140,7 +167,7 @@ def _library():
     lib = None
     if jit_enabled():
         try:
-            digest = hashlib.sha256((SOURCE + " ".join(CFLAGS)).encode()).hexdigest()[:24]
+            digest = hashlib.sha256((SOURCE + " ".join(DRIVER_CFLAGS)).encode()).hexdigest()[:24]
             path = cache_dir() / f"dop853_driver-{digest}.so"
             if not path.exists():
                 path.parent.mkdir(parents=True, exist_ok=True)
@@ -148,7 +175,7 @@ def _library():
                     c_file = Path(tmp, "driver.c")
                     c_file.write_text(SOURCE)
                     out = Path(tmp, "out.so")
-                    subprocess.run(["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
+                    subprocess.run(["gcc", *DRIVER_CFLAGS, str(c_file), "-o", str(out), "-lm"],
                                    check=True, capture_output=True)
                     # atomic: another process may be compiling it too
                     fd, staged = tempfile.mkstemp(dir=path.parent, suffix=".so.tmp")
@@ -160,6 +187,8 @@ def _library():
             P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
             lib.dop853_segment.argtypes = [P, P, P, P, P, I, I, P, P, P, D, D, D, D, D, D, P, I,
                                            P, P, P, P, P, P, P, P, P, P, P]
+            lib.dop853_segment_packed.restype = ctypes.c_int
+            lib.dop853_segment_packed.argtypes = [P, P, P]
             lib.dop853_dense.restype = None
             lib.dop853_dense.argtypes = [P, P, P, P, I, I, P, I, P, I, P, P]
         except (OSError, subprocess.CalledProcessError):
@@ -207,9 +236,19 @@ class SegmentDriver:
         # addresses of the buffers, fixed for the driver's life
         self._fixed = [ctypes.addressof(self.arg), ctypes.addressof(self.res), _ptr(self.iw),
                        _ptr(self.w)]
-        self._outputs = [_ptr(a) for a in (self.t0, self.t1, self.h, self.y0, self.F, self.n,
-                                           self.x_new, self.err, self.F_pending, self.g,
-                                           self.pending)]
+        # the packed call's pointer block: fixed entries now, p, x and the
+        # watch signs (5, 6, 8) per call
+        self.pointers = np.zeros(20, dtype=np.uint64)
+        self.pointers[:5] = [self.fptr.value, *self._fixed]
+        self.pointers[7] = _ptr(self.state)
+        self.pointers[8] = _ptr(self.no_watch)
+        self.pointers[9:] = [_ptr(a) for a in (self.t0, self.t1, self.h, self.y0, self.F, self.n,
+                                               self.x_new, self.err, self.F_pending, self.g,
+                                               self.pending)]
+        self.doubles = np.zeros(6)
+        self.ints = np.array([nx, ng, CAP], dtype=np.intc)
+        self._block = (_ptr(self.pointers), _ptr(self.doubles), _ptr(self.ints))
+        self._held = [None, None, None]  # arrays whose addresses are in the block
 
     def run(self, x: np.ndarray, t: float, t_end: float, h_try: float, p: np.ndarray,
             rtol: float, merge: float, safety: float, min_factor: float, max_factor: float,
@@ -229,33 +268,51 @@ class SegmentDriver:
             (n, 7, nx)).
         """
         self.state[0], self.state[1] = t, h_try
-        sign = np.ascontiguousarray(sign, dtype=float) if self.ng else self.no_watch
-        p = np.ascontiguousarray(p, dtype=float)
         if not (x.flags.c_contiguous and x.dtype == np.float64):
             raise TypeError("x must be a contiguous float64 array (it is updated in place)")
-        status = self.lib.dop853_segment(
-            self.fptr.value, *self._fixed, self.nx, self.ng, _ptr(p), _ptr(x), _ptr(self.state),
-            t_end, rtol, merge, safety, min_factor, max_factor, _ptr(sign), CAP, *self._outputs)
+        p = np.ascontiguousarray(p, dtype=float)
+        held = self._held
+        for slot, a in ((0, p), (1, x)):  # addresses change only with the arrays
+            if held[slot] is not a:
+                held[slot] = a
+                self.pointers[5 + slot] = _ptr(a)
+        if self.ng:
+            held[2] = sign = np.ascontiguousarray(sign, dtype=float)
+            self.pointers[8] = _ptr(sign)
+        d = self.doubles
+        d[0], d[1], d[2], d[3], d[4], d[5] = t_end, rtol, merge, safety, min_factor, max_factor
+        status = self.lib.dop853_segment_packed(*self._block)
         n = int(self.n[0])
         steps = (self.t0[:n].copy(), self.t1[:n].copy(), self.h[:n].copy(), self.y0[:n].copy(),
-                 self.F[:n].reshape(n, self.nx, 7).transpose(0, 2, 1).copy())
+                 self.F[:n].reshape(n, 7, self.nx).copy())
         return status, float(self.state[0]), float(self.state[1]), steps
 
 
-def dense_states(t0, h, y0, F, t, columns) -> tuple[np.ndarray, np.ndarray] | None:
-    """Dense output of recorded steps at sorted times ``t`` (m,) for state
-    ``columns``: states (m, len(columns)) and the step of each time, by
-    the C loop; None without the compiled library."""
+def dense_states(traj, t: np.ndarray, columns) -> tuple[np.ndarray, np.ndarray] | None:
+    """Dense output of a trajectory's steps at times ``t`` (m,) for state
+    ``columns``: states (m, len(columns)) and the step of each time, by the
+    C loop; None without the compiled library.
+
+    The addresses of the trajectory's step arrays are kept on it (they do
+    not change), so a call converts only its own arguments."""
     lib = _library()
     if lib is None:
         return None
+    fixed = traj.__dict__.get("_dense_pointers")
+    if fixed is None:
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in (traj.t0, traj.h, traj.y0, traj.F)]
+        fixed = (arrays, [_ptr(a) for a in arrays], len(traj.t0), traj.y0.shape[1])
+        traj.__dict__["_dense_pointers"] = fixed
+    _, pointers, n, nx = fixed
     m = len(t)
+    t = np.ascontiguousarray(t, dtype=float)
     cols = np.ascontiguousarray(columns, dtype=np.intc)
+    if len(cols) > 64:  # the C loop takes 64 columns at a time
+        parts = [dense_states(traj, t, cols[a:a + 64]) for a in range(0, len(cols), 64)]
+        return np.hstack([x for x, _ in parts]), parts[0][1]
     out = np.empty((m, len(cols)))
-    idx = np.empty(m, dtype=np.intc)
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t0, h, y0, F, t)]
-    lib.dop853_dense(*[_ptr(a) for a in arrays[:4]], len(t0), y0.shape[1], _ptr(arrays[4]), m,
-                     _ptr(cols), len(cols), _ptr(out), _ptr(idx))
+    idx = np.empty(m, dtype=np.int64)
+    lib.dop853_dense(*pointers, n, nx, _ptr(t), m, _ptr(cols), len(cols), _ptr(out), _ptr(idx))
     return out, idx
 
 

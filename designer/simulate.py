@@ -112,9 +112,13 @@ def sample_positions(traj: Trajectory) -> np.ndarray:
     t = traj.samples
     model = traj.model
     cols = _position_columns(model)
-    x, mode = traj.states(t, cols)
-    attached = np.ones(len(t), dtype=bool) if len(model.separating) < model.n else \
-        np.any(mode[:, [model.modes.released(j) for j in model.separating]] < 0.5, axis=1)
+    x, idx = traj.dense(t, cols)
+    if len(model.separating) < model.n:
+        attached = np.ones(len(t), dtype=bool)
+    else:  # samples in a step before some strap-on's release
+        unreleased = np.any(traj.mode[:, [model.modes.released(j) for j in model.separating]] < 0.5,
+                            axis=1)
+        attached = unreleased[idx]
     if attached.any():  # strap-ons riding with the core: their rigid motion
         x[attached] = traj.evaluate("effective", t[attached])[0][:, cols]
     return x.reshape(len(t), -1, 3)

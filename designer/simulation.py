@@ -51,7 +51,7 @@ class CompiledModel:
         return self._step(mode)[1]
 
     def _step(self, mode: np.ndarray) -> tuple:
-        key = tuple(mode.astype(int))
+        key = mode.astype(np.int8).tobytes()
         if key not in self._steps:
             from designer.driver import SegmentDriver, _library
 
@@ -195,8 +195,9 @@ def _event_terms(model: SeparationModel, event) -> tuple:
 
 def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
     """The time events of a run with parameter vector ``p``."""
-    v = lambda path: model.value(p, path)  # noqa: E731
-    at = lambda *event: float(event_time(model, p, event))  # noqa: E731
+    values = p.tolist()  # Python floats: the same sums, without numpy's scalar overhead
+    v = lambda path: values[model.index[path]]  # noqa: E731
+    at = lambda *event: float(event_time(model, values, event))  # noqa: E731
     release = {j: at("release", j, None) for j in model.separating}
     duration = v("problem.duration")
     end = max(release.values()) + duration if release else duration
@@ -294,17 +295,20 @@ class Trajectory:
         """States (m, nx) and modes (m, nm) at sorted times ``t`` [s]; at a
         switch time the values after it (right-continuous). ``columns``
         restricts the state to some of its entries."""
+        x, idx = self.dense(t, columns)
+        return x, self.mode[idx]
+
+    def dense(self, t, columns=None) -> tuple[np.ndarray, np.ndarray]:
+        """States (m, nx) at sorted times ``t`` [s] and the index of the
+        step each time falls in (see :meth:`states`)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        fast = None
-        if len(t) > 1 and np.all(t[1:] >= t[:-1]):
+        if len(t) > 1:
             from designer.driver import dense_states
 
-            fast = dense_states(self.t0, self.h, self.y0, self.F, t,
-                                np.arange(self.y0.shape[1])[columns if columns is not None else
-                                                            slice(None)])
-        if fast is not None:
-            x, idx = fast
-            return x, self.mode[idx]
+            cols = self._all_columns if columns is None else columns
+            fast = dense_states(self, t, cols)
+            if fast is not None:
+                return fast
         idx = self._step_index(t)
         s = (t - self.t0[idx]) / self.h[idx]
         W = dense_weights(s)
@@ -318,7 +322,11 @@ class Trajectory:
             i = idx[a]
             np.matmul(W[a:b], F[i], out=x[a:b])
             x[a:b] += y0[i]
-        return x, self.mode[idx]
+        return x, idx
+
+    @property
+    def _all_columns(self) -> np.ndarray:
+        return np.arange(self.y0.shape[1])
 
     def evaluate(self, name: str, t) -> list[np.ndarray]:
         """Model function ``name`` (inputs x, t, p, mode) at times ``t``;
@@ -373,11 +381,13 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
     sched = schedule(model, p)
     deflection = compiled.fast("deflection")
     L = model.modes
-    grid = sorted(set(np.round(np.array([0.0, *sched.breakpoints(), sched.end]), 12).tolist()))
+    breakpoints = sched.breakpoints()
+    # rounded to 1e-12 s as numpy's round does it (scale, round half to even, unscale)
+    grid = sorted({round(v * 1e12) / 1e12 for v in (0.0, *breakpoints, sched.end)})
     grid = [t for t in grid if t <= sched.end + _MERGE]
     nx = model.nx
 
-    x = np.array(model.initial_state(), dtype=float)
+    x = model.initial_state()
     mode = np.zeros(L.size)
     steps = _Steps()
     events: list[dict] = []
@@ -443,7 +453,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
             x, t = np.array(x_ev, dtype=float), t_ev
     t0, t1, hh, y0, FF, modes = steps.arrays()
     return Trajectory(compiled, p, t0, t1, hh, y0, FF, modes, sched.samples, events,
-                      np.array(sorted(sched.breakpoints())))
+                      np.array(sorted(breakpoints)))
 
 
 class _Steps:
@@ -461,6 +471,8 @@ class _Steps:
             self.parts.append((*block, np.repeat(mode[None], len(block[0]), axis=0)))
 
     def arrays(self) -> tuple:
+        if len(self.parts) == 1:
+            return self.parts[0]
         return tuple(np.concatenate(a) for a in zip(*self.parts))
 
 
@@ -471,6 +483,8 @@ def _watch(model, mode) -> np.ndarray:
     L = model.modes
     ns = len(model.springs)
     sign = np.zeros(model.n * ns)
+    if not ns:
+        return sign
     for j in model.separating:
         if mode[L.released(j)]:
             for k in range(ns):

@@ -77,26 +77,81 @@ def _objective_value(kind, J, M_ref):
 def representatives(model, p_values) -> list[int]:
     """Separating strap-ons that stand for all the others in constraints.
 
-    With the core not rotating (no rates, no attitude table), strap-ons of
-    the ring that are released together with the same spring forces move
-    identically in their own S frames (tests/test_invariants.py), so their
-    clearance and spring constraints are copies of each other. Copies of
-    active constraints make the NLP degenerate (its constraint Jacobian
-    loses rank), so each group of identical strap-ons is constrained once.
-    The dynamics of all of them are still transcribed, and the
-    verification simulates and checks them all.
+    With the core not rotating (no rates, no attitude table), turning the
+    ring by ``s`` places maps strap-on j onto j + s; when every strap-on's
+    own values (release delay, spring force factor, ...; whether it
+    separates) equal those of its image, the whole configuration is
+    invariant under that turn and strap-ons j and j + s move identically in
+    their own S frames (tests/test_invariants.py), so their clearance and
+    spring constraints are copies of each other. Copies of active
+    constraints make the NLP degenerate (its constraint Jacobian loses
+    rank), so each group of copies is constrained once. Equal values alone
+    are not enough: when another strap-on differs (one weaker spring), the
+    core drifts sideways and equal strap-ons on either side of it move
+    differently (by 1.1 mm in the six-strap-on problem), so none of them
+    stands for another. The dynamics of all of them are still transcribed,
+    and the verification simulates and checks them all.
     """
     rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
     if any(rates) or model.n_table:
         return list(model.separating)
-    seen, out = set(), []
+    turns = ring_symmetries(model, p_values)
+    out: list[int] = []
     for j in model.separating:
-        key = tuple(p_values[model.index[f"strapons.{name}.{j - 1}"]]
-                    for name in PER_STRAPON_DEFAULTS)
-        if key not in seen:
-            seen.add(key)
+        if not any((j - i) % model.n in turns for i in out):
             out.append(j)
     return out
+
+
+def ring_symmetries(model, p_values) -> set[int]:
+    """Turns ``s`` (0 < s < N, in places of the ring) that map every
+    strap-on onto one with the same own values and the same role."""
+    n = model.n
+
+    def own(j):
+        return (j in model.separating,) + tuple(
+            float(p_values[model.index[f"strapons.{name}.{j - 1}"]]) for name in PER_STRAPON_DEFAULTS)
+
+    keys = [own(j) for j in range(1, n + 1)]
+    return {s for s in range(1, n) if all(keys[i] == keys[(i + s) % n] for i in range(n))}
+
+
+def distinct_event_times(model, p, z, events) -> list:
+    """The times of a boundary's time events, each condition once.
+
+    Event times are sums of parameters (linear in the design variables
+    ``z``); two events whose times differ by a constant — e.g. the releases
+    of an opposite pair, the same release time plus equal delays — are one
+    condition on the phase's end, and imposing both would duplicate a row
+    of the constraint Jacobian (a rank loss IPOPT can only regularise).
+    Times that differ through the variables stay separate conditions: the
+    event sequence asks them to coincide.
+    """
+    out = []
+    for ev in events:
+        te = event_time(model, p, ev)
+        if not any(_constant(te - other, z) for other in out):
+            out.append(te)
+    return out
+
+
+def _constant(expr, z) -> bool:
+    """Whether a linear expression of ``z`` does not change with ``z``."""
+    if not ca.depends_on(expr, z):
+        return True
+    slope = ca.substitute(ca.jacobian(expr, z), z, ca.DM.zeros(z.shape))
+    return float(ca.norm_inf(ca.evalf(slope))) == 0.0
+
+
+def state_event(boundary, reps):
+    """The spring (j, k) whose zero deflection ends a phase, or None.
+
+    A representative's spring if one leaves contact here (its copies leave
+    with it), else any: every state event must fix its phase's end, or that
+    phase's duration is a free variable the dynamics do not determine.
+    """
+    events = [jk for jk in boundary.springs if jk[0] in reps] or list(boundary.springs)
+    return events[0] if events else None
 
 
 def expand_linked(variables, values: dict) -> dict:
@@ -255,11 +310,11 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             t_end = t0 + Tph
             x_end = grid.x_end
             if ph.boundary is not None:
-                for ev in ph.boundary.time_events:
-                    opti.subject_to(t_end == event_time(model, p_sym, ev))
-                events = [jk for jk in ph.boundary.springs if jk[0] in reps]
-                if events:
-                    j, k = events[0]
+                for te in distinct_event_times(model, p_sym, z, ph.boundary.time_events):
+                    opti.subject_to(t_end == te)
+                event = state_event(ph.boundary, reps)
+                if event is not None:
+                    j, k = event
                     dl = fns["deflection"](x_end, t_end, p_sym, mode)
                     opti.subject_to(dl[(j - 1) * len(model.springs) + k] == 0)
                 for j in ph.boundary.releases:

@@ -448,7 +448,10 @@ class SeparationModel:
     def initial_state(self) -> np.ndarray:
         """State at t = 0 before any release: the core at the origin at rest
         relative to C; strap-on entries are filled at release."""
-        x = np.zeros(self.nx)
-        for j in range(1, self.n + 1):
-            x[self.strapon_slice(j).start + 6] = 1.0  # identity quaternion
-        return x
+        x0 = self.__dict__.get("_initial_state")
+        if x0 is None:
+            x0 = np.zeros(self.nx)
+            for j in range(1, self.n + 1):
+                x0[self.strapon_slice(j).start + 6] = 1.0  # identity quaternion
+            self.__dict__["_initial_state"] = x0
+        return x0.copy()
