@@ -69,7 +69,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from designer.compile import native
+from designer.compile import native_library
+from designer.driver import NativeMap
+from designer.driver import _library as _native_driver
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
 from designer.problem import PER_STRAPON_DEFAULTS
@@ -750,17 +752,32 @@ class BatchEvaluator:
         self._symbolic[key] = f
         return f
 
-    def _call(self, kind: str, seg: Segment, n: int, impulsive: bool = True) -> "_Bound":
+    def _call(self, kind: str, seg: Segment, n: int, impulsive: bool = True):
+        """The function ``kind`` of segment ``seg`` over ``n`` cases: the
+        compiled single-case function looped over the cases in C on
+        ``threads`` cores (:class:`designer.driver.NativeMap`), or CasADi's
+        map of it without a compiler."""
         key = self._key(kind, seg, impulsive) + (n,)
         if key not in self._calls:
             base = ("native",) + key[:-1]
             if base not in self._calls:
-                self._calls[base] = native(self._function(kind, seg, impulsive))
-            f = self._calls[base]
-            mapped = f.map(n, "thread", self.threads) if (n > 1 and self.threads > 1) else \
-                (f.map(n) if n > 1 else f)
-            self._calls[key] = _Bound(mapped)
+                self._calls[base] = native_library(self._function(kind, seg, impulsive))
+            f, library = self._calls[base]
+            if library is not None and _native_driver() is not None:
+                self._calls[key] = NativeMap(f, library, n, self.threads, self._pool())
+            else:
+                mapped = f.map(n, "thread", self.threads) if (n > 1 and self.threads > 1) else \
+                    (f.map(n) if n > 1 else f)
+                self._calls[key] = _Bound(mapped)
         return self._calls[key]
+
+    def _pool(self):
+        """Threads that run the C loops (created once per evaluator)."""
+        if self.threads > 1 and getattr(self, "_threads_pool", None) is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._threads_pool = ThreadPoolExecutor(self.threads, thread_name_prefix="batch")
+        return getattr(self, "_threads_pool", None)
 
     # ------------------------------------------------------------------
     # numbers

@@ -115,6 +115,24 @@ int dop853_segment_packed(void** a, const double* d, const int* k)
                           (double*)a[19]);
 }
 
+/* Cases lo..hi-1 of a function mapped over cases: input j of case i at
+   in[j] + i nnz_in[j], output j at out[j] + i nnz_out[j] (the layout of
+   CasADi's map). Each thread passes its own arg, res, iw, w. */
+int batch_map(void* fptr, int n_in, double** in, const long long* nnz_in, int n_out,
+              double** out, const long long* nnz_out, long long lo, long long hi,
+              const double** arg, double** res, casadi_int* iw, double* w)
+{
+    casadi_fn f = (casadi_fn)fptr;
+    long long i;
+    int j;
+    for (i = lo; i < hi; i++) {
+        for (j = 0; j < n_in; j++) arg[j] = in[j] + i * nnz_in[j];
+        for (j = 0; j < n_out; j++) res[j] = out[j] + i * nnz_out[j];
+        if (f(arg, res, iw, w, 0)) return 1;
+    }
+    return 0;
+}
+
 /* Dense output of n recorded steps (t0, h, y0 (n nx), F (n 7 nx)) at m
    times t (any order), columns cols of the state (nc <= 64 at a time):
    out (m nc); idx (m) the step of each time (the last with t0 <= t,
@@ -189,6 +207,9 @@ def _library():
                                            P, P, P, P, P, P, P, P, P, P, P]
             lib.dop853_segment_packed.restype = ctypes.c_int
             lib.dop853_segment_packed.argtypes = [P, P, P]
+            lib.batch_map.restype = ctypes.c_int
+            lib.batch_map.argtypes = [P, I, P, P, I, P, P, ctypes.c_longlong, ctypes.c_longlong,
+                                      P, P, P, P]
             lib.dop853_dense.restype = None
             lib.dop853_dense.argtypes = [P, P, P, P, I, I, P, I, P, I, P, P]
         except (OSError, subprocess.CalledProcessError):
@@ -316,4 +337,63 @@ def dense_states(traj, t: np.ndarray, columns) -> tuple[np.ndarray, np.ndarray] 
     return out, idx
 
 
-__all__ = ["SOURCE", "SegmentDriver", "dense_states"]
+class NativeMap:
+    """A compiled single-case function evaluated over n cases laid out as
+    CasADi's ``map`` lays them, by a C loop split over ``threads`` Python
+    threads (ctypes releases the interpreter lock during the call, so the
+    threads run on separate cores). Same interface as the batch
+    evaluator's buffered map: ``f(args, results)`` with contiguous float64
+    arrays, and ``nnz_out(i)`` for all n cases.
+
+    Every case is evaluated by the same compiled function, alone, so the
+    results are those of CasADi's map, whatever the number of threads.
+    """
+
+    def __init__(self, f, library: Path, n: int, threads: int, pool=None):
+        self.lib = _library()
+        handle = ctypes.CDLL(str(library))
+        self._handle = handle
+        self.fptr = ctypes.cast(getattr(handle, f.name()), ctypes.c_void_p).value
+        self.n = n
+        self.threads = max(1, min(int(threads), n))
+        self.pool = pool
+        self.nnz_in = np.array([f.nnz_in(i) for i in range(f.n_in())], dtype=np.int64)
+        self._nnz_out = np.array([f.nnz_out(i) for i in range(f.n_out())], dtype=np.int64)
+        self._in = np.zeros(f.n_in(), dtype=np.uint64)
+        self._out = np.zeros(f.n_out(), dtype=np.uint64)
+        self._work = []
+        for _ in range(self.threads):
+            arg = (ctypes.c_void_p * max(f.sz_arg(), f.n_in()))()
+            res = (ctypes.c_void_p * max(f.sz_res(), f.n_out()))()
+            iw = np.zeros(max(f.sz_iw(), 1), dtype=np.int64)
+            w = np.zeros(max(f.sz_w(), 1))
+            self._work.append((arg, res, iw, w, ctypes.addressof(arg), ctypes.addressof(res),
+                               _ptr(iw), _ptr(w)))
+        self._keep = None
+
+    def nnz_out(self, i: int) -> int:
+        return int(self._nnz_out[i]) * self.n
+
+    def __call__(self, args, results) -> None:
+        for j, a in enumerate(args):
+            self._in[j] = _ptr(a)
+        for j, r in enumerate(results):
+            self._out[j] = _ptr(r)
+        self._keep = (args, results)
+        fixed = (self.fptr, len(self._in), _ptr(self._in), _ptr(self.nnz_in), len(self._out),
+                 _ptr(self._out), _ptr(self._nnz_out))
+        cuts = [self.n * k // self.threads for k in range(self.threads + 1)]
+
+        def run(k):
+            *_, arg, res, iw, w = self._work[k]
+            return self.lib.batch_map(*fixed, cuts[k], cuts[k + 1], arg, res, iw, w)
+
+        if self.threads == 1 or self.pool is None:
+            codes = [run(k) for k in range(self.threads)]
+        else:
+            codes = list(self.pool.map(run, range(self.threads)))
+        if any(codes):
+            raise RuntimeError(f"evaluation of {self.n} cases failed")
+
+
+__all__ = ["SOURCE", "NativeMap", "SegmentDriver", "dense_states"]
