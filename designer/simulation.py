@@ -335,6 +335,11 @@ class Trajectory:
         x, mode = self.states(t)
         f = self.compiled.functions[name]
         K = len(t)
+        if K == 1:  # one time (refinement by a scalar search): buffered call, no DM round trip
+            outs = self.compiled.fast(name)(x[0], t[0], self.p, mode[0])
+            # copies: the buffers are overwritten by the next call
+            return [o.reshape(f.size_out(k), order="F")[None].copy() if f.size2_out(k) > 1
+                    else o[None].copy() for k, o in enumerate(outs)]
         fm = self.compiled.mapped(name, K)
         out = fm(x.T, t[None, :], np.tile(self.p[:, None], (1, K)), mode.T)
         outs = out if isinstance(out, (tuple, list)) else [out]
