@@ -28,6 +28,9 @@ from designer.model.dynamics import SeparationModel
 
 RTOL = 1e-10  # relative and absolute (SI units) local error tolerance
 EVENT_TIME_TOL = 1e-12  # s, event location accuracy
+FEW_TIMES = 32
+"""Up to this many times, :meth:`Trajectory.evaluate` calls the function
+time by time through its buffers (cheaper than building a mapped call)."""
 _MERGE = 1e-12  # s, grid times closer than this are one
 
 
@@ -71,6 +74,13 @@ class CompiledModel:
         key = ("fast", name)
         if key not in self._maps:
             self._maps[key] = FastCall(self.functions[name])
+        return self._maps[key]
+
+    def fast_mapped(self, name: str, n: int) -> FastCall:
+        """Buffered caller of function ``name`` mapped over ``n`` columns (cached)."""
+        key = ("fast-map", name, n)
+        if key not in self._maps:
+            self._maps[key] = FastCall(self.mapped(name, n))
         return self._maps[key]
 
     def mapped(self, name: str, n: int) -> ca.Function:
@@ -335,20 +345,23 @@ class Trajectory:
         x, mode = self.states(t)
         f = self.compiled.functions[name]
         K = len(t)
-        if K == 1:  # one time (refinement by a scalar search): buffered call, no DM round trip
-            outs = self.compiled.fast(name)(x[0], t[0], self.p, mode[0])
-            # copies: the buffers are overwritten by the next call
-            return [o.reshape(f.size_out(k), order="F")[None].copy() if f.size2_out(k) > 1
-                    else o[None].copy() for k, o in enumerate(outs)]
-        fm = self.compiled.mapped(name, K)
-        out = fm(x.T, t[None, :], np.tile(self.p[:, None], (1, K)), mode.T)
-        outs = out if isinstance(out, (tuple, list)) else [out]
+        if K <= FEW_TIMES:  # buffered calls, no DM round trip (refinement searches)
+            fast = self.compiled.fast(name)
+            shaped = [np.empty((K, *f.size_out(k))) if f.size2_out(k) > 1
+                      else np.empty((K, f.size1_out(k))) for k in range(f.n_out())]
+            for i in range(K):
+                for k, o in enumerate(fast(x[i], t[i], self.p, mode[i])):
+                    shaped[k][i] = o.reshape(f.size_out(k), order="F") if f.size2_out(k) > 1 else o
+            return shaped
+        # the mapped function through its buffers: the row-major (K, n)
+        # arrays are the map's column-major (n, K) inputs as they stand
+        outs = self.compiled.fast_mapped(name, K)(x.ravel(), t, np.tile(self.p, K), mode.ravel())
         shaped = []
         for k, o in enumerate(outs):
-            a = np.asarray(o)
             r, c = f.size_out(k)
-            # the map lays the K results side by side: (r, K*c)
-            shaped.append(a.reshape(r, K, c).transpose(1, 0, 2) if c > 1 else a.reshape(r, K).T)
+            # the map lays the K results side by side, column-major (r, K*c)
+            shaped.append(o.reshape(K, c, r).transpose(0, 2, 1).copy() if c > 1
+                          else o.reshape(K, r).copy())
         return shaped
 
     def nodes(self) -> np.ndarray:
