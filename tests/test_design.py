@@ -148,3 +148,25 @@ def test_solve_writes_design_files(tmp_path, solved):
     r = designer.simulate(reloaded, estimate_error=False)
     least = min(e["min_clearance"]["zone"] for e in r.summary["strapons"])
     assert least == pytest.approx(doc["scenarios"][0]["min_clearance_sim"]["zone"], abs=1e-6)
+
+
+@pytest.mark.parametrize("initial", [3.0e3, 12.0e3])
+def test_convex_start_keeps_the_margin_and_lowers_the_objective(initial):
+    """The cvxpy start (sequential convex steps on the simulator): from a
+    level that misses the margin it reaches one that keeps it; from one
+    with impulse to spare it lowers the impulse and keeps the margin. Its
+    clearances are the simulator's exact ones, so "kept" is checked by a
+    fresh simulation (to the 1e-6 m the start itself allows)."""
+    from designer.design.convex_start import convex_start
+
+    problem = one_variable(variables=[{**DESIGN["variables"][0], "initial": initial}])
+    path = "mechanism.thrusters.1.thrust"
+    out = convex_start(problem, [{}], {path: initial})
+    r = out.report
+    assert r["worst_margin_violation_end_m"] <= 1e-6
+    assert _min_zone(out.values[path]) >= MARGIN - 1e-6
+    if initial > 6e3:
+        assert r["worst_margin_violation_start_m"] == 0.0
+        assert r["objective_end"] < r["objective_start"]
+    else:
+        assert r["worst_margin_violation_start_m"] > 1e-3

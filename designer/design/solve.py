@@ -153,6 +153,12 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     start_sims = [designer.simulate(problem, values={**expand_linked(spec.variables, start), **values},
                                     estimate_error=False)
                   for values in scenarios]
+    start_report = {"method": "the problem's own values, simulated"}
+    if spec.start == "convex":  # a better start by convex subproblems on the simulator
+        from designer.design.convex_start import convex_start
+
+        improved = convex_start(problem, scenarios, start)
+        start, start_report = improved.values, improved.report
     history = []
     warm = None
     backoff = 0.0
@@ -183,6 +189,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         else:
             break
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    summary["start"] = start_report
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
                         text, history)

@@ -59,6 +59,7 @@ class Design(_Model):
     objective: Literal["core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
                        "max_min_clearance"]
     objective_scenario: Literal["worst", "nominal"] = "worst"
+    start: Literal["convex", "simulation"] = "convex"  # designer.design.convex_start
     criteria: list[Literal["zone", "tips", "projection", "distance"]] = Field(default_factory=lambda: ["zone"],
                                                                  min_length=1)
     margin: Annotated[float, Field(ge=0)] | None = None
