@@ -170,3 +170,26 @@ def test_convex_start_keeps_the_margin_and_lowers_the_objective(initial):
         assert r["objective_end"] < r["objective_start"]
     else:
         assert r["worst_margin_violation_start_m"] > 1e-3
+
+
+def _min_excursion(thrust):
+    r = designer.simulate(one_variable(), values={"mechanism.thrusters.1.thrust": thrust},
+                          estimate_error=False)
+    return r.summary["core"]["permissible_excursion_min_deg"]
+
+
+def test_min_excursion_constraint_matches_brute_force():
+    """With the zone margin at 0 and a 0.75 deg least permissible core
+    excursion (Eqs. 20-23) required, the least bottom-thruster level is
+    where the simulated minimum excursion reaches 0.75 deg (it grows with
+    the level between 5 and 6 kN, case 1 giving 0.566 deg). The NLP holds
+    it at the collocation points and a back-off covers the dips between
+    them, so the verified optimum sits within 0.5 % of the threshold,
+    above it."""
+    problem = one_variable(margin=0.0, constraints={"min_excursion_deg": 0.75})
+    s = designer.solve(problem).summary
+    assert s["status"] == "optimal" and s["verified"]
+    t_nlp = s["variables"]["mechanism.thrusters.1.thrust"]
+    t_true = brentq(lambda T: _min_excursion(T) - 0.75, 5.0e3, 6.0e3, xtol=1e-6)
+    assert t_true - 1e-6 <= t_nlp <= t_true * 1.005
+    assert _min_excursion(t_nlp) >= 0.75

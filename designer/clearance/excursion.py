@@ -124,7 +124,9 @@ def _circle_segment(rho, p0, p1):
     s1 = _dot(p1, t)
     foot = (p0[0] - s0 * t[0], p0[1] - s0 * t[1])
     q = rho * rho - _dot(foot, foot)
-    root = ca.sqrt(ca.fmax(q, 0))
+    # floored just above 0 (1e-9 m in s): the derivative of the root stays
+    # finite where the circle misses the line, which the design NLP needs
+    root = ca.sqrt(ca.fmax(q, 1e-18))
     out = []
     for s in (-root, root):
         valid = ca.logic_and(q >= 0, ca.logic_and(s >= s0, s <= s1))

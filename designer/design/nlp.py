@@ -196,7 +196,7 @@ def total_impulse(model, p) -> ca.MX:
 
 def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
               verbose: bool = False, warm: dict | None = None,
-              backoff: float = 0.0) -> NLPSolution:
+              backoff: float = 0.0, excursion_backoff: float = 0.0) -> NLPSolution:
     """Transcribe and solve the design NLP.
 
     Parameters
@@ -214,6 +214,8 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
         m added to the margin in the NLP's clearance constraints (covers
         the clearance's dip between collocation points, measured by the
         verification).
+    excursion_backoff : float
+        deg added to ``min_excursion_deg`` likewise.
     """
     spec = problem.design
     cm = compiled_model(problem)
@@ -380,6 +382,9 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
             cap = (c.max_core_moment / M_ref) ** 2
             for d, _, _ in sg.moments:
                 opti.subject_to(ca.sum1(d**2).T <= cap)
+        if c.min_excursion_deg is not None:
+            _excursion_constraints(opti, model, fixed, sg,
+                                   np.radians(c.min_excursion_deg + excursion_backoff))
 
     ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
              "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes"}
@@ -460,6 +465,32 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
                        variables, min_clear, sens * to_units, bounds, report,
                        moment_hist, clear_hist, states)
+
+
+def _excursion_constraints(opti, model, fixed, sg, zeta_min: float) -> None:
+    """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] at
+    every collocation point, for every representative strap-on.
+
+    ζ (:mod:`designer.clearance.excursion`) is the exact first-contact
+    angle: smooth while the binding contact event stays the same, with
+    kinks where it changes. It is used as it is (no smoothing): IPOPT
+    converges when the binding event does not switch at the optimum, and
+    the verification checks ζ by simulation either way."""
+    from designer.clearance import excursion
+
+    full = excursion.build(model)
+    x, t, p, mode = (ca.SX.sym("x", model.nx), ca.SX.sym("t"), ca.SX.sym("p", len(model.paths)),
+                     ca.SX.sym("mode", model.modes.size))
+    zeta = ca.Function("excursion_zeta", [x, t, p, mode], [full(x, t, p, mode)[0]])
+    rows = [j - 1 for j in sg.reps]
+    for ph, grid in zip(sg.phases, sg.grids):
+        released = [j - 1 for j in sg.reps if ph.mode[model.modes.released(j)]]
+        if not released:
+            continue  # attached strap-ons: the core cannot turn into them alone
+        M = grid.size
+        Z = fixed.get("excursion", ph.mode, zeta).map(M)(grid.X, grid.t, ca.repmat(sg.p, 1, M))
+        keep = [r for r in rows if r in released]
+        opti.subject_to(ca.vec(Z[keep, :]) >= zeta_min)
 
 
 class _ModeFunctions:

@@ -30,6 +30,8 @@ from designer.problem import problem_from_dict
 VERIFY_TOL = 1e-3
 """m: a shortfall below this is closed by a back-off, beyond it by mesh refinement."""
 BACKOFF_TRIES = 3
+EXCURSION_TOL_DEG = 0.05
+"""deg: an excursion shortfall below this is closed by a back-off too."""
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -111,6 +113,20 @@ def _verify(optimum, scenarios, criteria):
     return [designer.simulate(checked, values=values) for values in scenarios]
 
 
+def _excursion_shortfall(verification, spec) -> float:
+    """deg by which the re-simulations' least permissible core excursion
+    falls short of ``min_excursion_deg`` (0 when kept or not asked for)."""
+    need = spec.constraints.min_excursion_deg
+    if need is None:
+        return 0.0
+    short = 0.0
+    for r in verification:
+        got = r.summary["core"]["permissible_excursion_min_deg"]  # None: unlimited
+        if got is not None:
+            short = max(short, need - got)
+    return short
+
+
 def _min_clearances(result) -> dict:
     out = {}
     for entry in result.summary["strapons"]:
@@ -161,11 +177,11 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         start, start_report = improved.values, improved.report
     history = []
     warm = None
-    backoff = 0.0
+    backoff = excursion_backoff = 0.0
     refinements = backoffs = 0
     while True:
         sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm,
-                        backoff=backoff)
+                        backoff=backoff, excursion_backoff=excursion_backoff)
         data = editable_data(problem)
         for path, value in expand_linked(spec.variables, sol.variables).items():
             data = set_path(data, path, value)
@@ -173,15 +189,20 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
-        verified = sol.status == "optimal" and worst >= margin
+        excursion_short = _excursion_shortfall(verification, spec)
+        verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
         history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
                         "objective": sol.objective, "worst_clearance_sim": worst,
-                        "margin_backoff": backoff})
+                        "margin_backoff": backoff, "excursion_backoff_deg": excursion_backoff})
         if verified or sol.status != "optimal":
             break
         warm = sol.variables
-        if worst >= margin - VERIFY_TOL and backoffs < BACKOFF_TRIES:
-            backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
+        small = worst >= margin - VERIFY_TOL and excursion_short <= EXCURSION_TOL_DEG
+        if small and backoffs < BACKOFF_TRIES:  # dips between collocation points
+            if worst < margin:
+                backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
+            if excursion_short > 0:
+                excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
             backoffs += 1
         elif refinements < spec.transcription.max_refinements:
             intervals *= 2

@@ -42,6 +42,7 @@ class DesignConstraints(_Model):
     final_radial_gap: float | None = None   # m, surface gap to the core at the window's end
     max_final_rate: Annotated[float, Field(gt=0)] | None = None  # rad/s, each body rate at the end
     max_core_moment: Annotated[float, Field(gt=0)] | None = None  # N m, mechanism moment on the core
+    min_excursion_deg: Annotated[float, Field(gt=0, lt=90)] | None = None  # deg, core's permissible excursion
 
 
 class Transcription(_Model):
