@@ -113,6 +113,23 @@ def _verify(optimum, scenarios, criteria):
     return [designer.simulate(checked, values=values) for values in scenarios]
 
 
+def simulated_objective(spec, verification) -> float | None:
+    """The peak (or RMS) moment objective of the re-simulations [N m]
+    (worst or nominal scenario as the objective says); None for the other
+    objectives, which the NLP computes exactly from the parameters."""
+    if spec.objective not in ("core_moment_peak", "core_moment_rms") or not verification:
+        return None
+    use = verification if spec.objective_scenario == "worst" else verification[:1]
+    if spec.objective == "core_moment_peak":
+        return max(r.summary["core"]["peak_disturbance_moment_magnitude"] for r in use)
+    values = []
+    for r in use:  # RMS over the window of the tabulated history (trapezoids)
+        t = r.disturbance_times
+        M = np.linalg.norm(r.disturbance[:, 3:6], axis=1)
+        values.append(float(np.sqrt(np.trapezoid(M**2, t) / (t[-1] - t[0]))))
+    return max(values)
+
+
 def _excursion_shortfall(verification, spec) -> float:
     """deg by which the re-simulations' least permissible core excursion
     falls short of ``min_excursion_deg`` (0 when kept or not asked for)."""
@@ -191,8 +208,10 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
                     default=-np.inf)
         excursion_short = _excursion_shortfall(verification, spec)
         verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
+        objective_sim = simulated_objective(spec, verification)
         history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
-                        "objective": sol.objective, "worst_clearance_sim": worst,
+                        "objective": sol.objective, "objective_sim": objective_sim,
+                        "worst_clearance_sim": worst,
                         "margin_backoff": backoff, "excursion_backoff_deg": excursion_backoff})
         if verified or sol.status != "optimal":
             break
@@ -210,6 +229,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         else:
             break
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    summary["objective"]["value_sim"] = simulated_objective(spec, verification)
     summary["start"] = start_report
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
