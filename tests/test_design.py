@@ -193,3 +193,50 @@ def test_min_excursion_constraint_matches_brute_force():
     t_true = brentq(lambda T: _min_excursion(T) - 0.75, 5.0e3, 6.0e3, xtol=1e-6)
     assert t_true - 1e-6 <= t_nlp <= t_true * 1.005
     assert _min_excursion(t_nlp) >= 0.75
+
+
+SIX = "six-strapon-spring-design"
+
+
+def _six_model_and_scenarios():
+    from designer import scenarios as scenario_mod
+    from designer.simulation import compiled_model
+
+    problem = designer.load_problem(f"problems/{SIX}.toml")
+    model = compiled_model(problem).model
+    return problem, model, scenario_mod.expand(problem)
+
+
+def test_copies_are_strapons_a_ring_symmetry_maps_onto_each_other():
+    """Opposite pairs released together with equal springs are copies (a
+    half turn maps the ring onto itself): 4, 5, 6 stand for nothing new.
+    One strap-on's springs 10 % weaker break every symmetry: the core
+    drifts sideways and 2 and 5, equal in their own values, no longer move
+    alike, so every strap-on carries its own constraints."""
+    from designer.design.nlp import representatives, ring_symmetries
+
+    _, model, scenarios = _six_model_and_scenarios()
+    nominal, weak = (model.parameter_vector(v) for v in scenarios)
+    assert ring_symmetries(model, nominal) == {3}
+    assert representatives(model, nominal) == [1, 2, 3]
+    assert ring_symmetries(model, weak) == set()
+    assert representatives(model, weak) == [1, 2, 3, 4, 5, 6]
+
+
+def test_simultaneous_releases_are_one_phase_condition():
+    """The releases of an opposite pair are one condition on the phase's end
+    (two equal rows would make the constraint Jacobian lose rank); releases
+    whose times differ through a design variable stay two conditions."""
+    import casadi as ca
+
+    from designer.design.nlp import distinct_event_times
+
+    _, model, _ = _six_model_and_scenarios()
+    p_num = model.parameter_vector()
+    z = ca.MX.sym("z")
+    pair = [("release", 2, None), ("release", 5, None)]
+    p = ca.vertcat(*[float(v) for v in p_num])
+    assert len(distinct_event_times(model, p, z, pair)) == 1
+    i = model.index["strapons.release_delay.4"]
+    p_var = ca.vertcat(*[z if k == i else float(v) for k, v in enumerate(p_num)])
+    assert len(distinct_event_times(model, p_var, z, pair)) == 2

@@ -23,6 +23,18 @@ from designer.design.phases import phases_of
 from designer.problem import PER_STRAPON_DEFAULTS
 from designer.simulation import compiled_model, event_time, integrate
 
+MUMPS_PIVTOL = 0.1
+"""MUMPS's relative pivot threshold (IPOPT's default 1e-6). The collocation
+KKT systems mix rows of very different size (defects of states that hardly
+move, such as a strap-on's roll rate, beside spring and moment rows), and
+with the default threshold MUMPS accepts pivots so small that it counts one
+to three eigenvalues of the wrong sign: IPOPT then believes the KKT matrix
+has the wrong inertia and raises its regularisation step by step to 1e20
+(14 factorisations per iteration), which stalled the six-strap-on design
+and made the spring design's convergence depend on rounding. With 0.1 the
+inertia is right and one or two factorisations per iteration suffice
+(docs/design.md, "How it is solved")."""
+
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
           "Infeasible_Problem_Detected": "infeasible"}
 
@@ -387,7 +399,8 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
                                    np.radians(c.min_excursion_deg + excursion_backoff))
 
     ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
-             "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes"}
+             "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
+             "mumps_pivtol": MUMPS_PIVTOL}
     opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
     if warm is not None:
         opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
