@@ -240,3 +240,48 @@ def test_simultaneous_releases_are_one_phase_condition():
     i = model.index["strapons.release_delay.4"]
     p_var = ca.vertcat(*[z if k == i else float(v) for k, v in enumerate(p_num)])
     assert len(distinct_event_times(model, p_var, z, pair)) == 2
+
+
+def _initial_imbalance(v):
+    """Peak core moment of the weak-spring scenario when it falls at
+    release: strap-on 1's springs 10 % weaker leave 0.1 of its springs'
+    moment about the core's centre of mass unbalanced (3.0 and -2.0 m)."""
+    k0, k1 = v["mechanism.springs.0.stiffness"], v["mechanism.springs.1.stiffness"]
+    r0, r1 = v["mechanism.springs.0.compression"], v["mechanism.springs.1.compression"]
+    return 0.1 * abs(3.0 * k0 * r0 - 2.0 * k1 * r1)
+
+
+def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
+    """The six-strap-on design's weak-spring scenario alone (84 states,
+    fifteen phases, two of them 1e-7 s long) on a coarse mesh: IPOPT
+    converges in few iterations to the optimum of the full problem, whose
+    peak is the imbalance at release (mesh independent). Before the MUMPS
+    pivot threshold, it stalled with 14 factorisations per iteration. The
+    full solve is test_six_strapon_spring_design_is_optimal_and_verified
+    (slow)."""
+    from designer.design.nlp import solve_nlp
+    from designer.model.parameters import numeric_leaves, problem_data
+
+    problem, _, scenarios = _six_model_and_scenarios()
+    leaves = numeric_leaves(problem_data(problem))
+    start = {v.name: leaves[v.name] for v in problem.design.variables}
+    sol = solve_nlp(problem, scenarios[1:], start, intervals=4)
+    assert sol.status == "optimal" and sol.iterations <= 60
+    assert sol.objective == pytest.approx(_initial_imbalance(sol.variables), rel=1e-6)
+    assert sol.objective == pytest.approx(331.536, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_six_strapon_spring_design_is_optimal_and_verified():
+    """The bundled six-strap-on design (both scenarios, 30 intervals, 29,600
+    variables) is optimal and verified: every margin kept in both
+    re-simulations, the 0.5 m final gap met, the peak moment the weak
+    scenario's imbalance at release. About 3 minutes; the fast test of the
+    same behaviour is test_six_strapon_weak_scenario_converges_on_a_coarse_mesh."""
+    r = designer.solve(designer.load_problem(f"problems/{SIX}.toml"))
+    s = r.summary
+    assert s["status"] == "optimal" and s["verified"]
+    assert all(sc["margin_kept_sim"] for sc in s["scenarios"])
+    assert s["objective"]["value"] == pytest.approx(331.536, rel=1e-3)
+    assert s["objective"]["value_sim"] == pytest.approx(s["objective"]["value"], rel=1e-4)
+    assert s["scenarios"][0]["peak_core_moment_sim"] < 1e-6  # opposite pairs cancel
