@@ -255,10 +255,11 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
     """The six-strap-on design's weak-spring scenario alone (84 states,
     fifteen phases, two of them 1e-7 s long) on a coarse mesh: IPOPT
     converges in few iterations to the optimum of the full problem, whose
-    peak is the imbalance at release (mesh independent). Before the MUMPS
-    pivot threshold, it stalled with 14 factorisations per iteration. The
-    full solve is test_six_strapon_spring_design_is_optimal_and_verified
-    (slow)."""
+    peak is the imbalance at release (mesh independent): 22 iterations,
+    about 40 s. With IPOPT's default MUMPS pivot threshold the same solve
+    took 83 iterations and 6.5 minutes (about 14 factorisations per
+    iteration, see nlp.MUMPS_PIVTOL). The full solve is
+    test_six_strapon_spring_design_is_optimal_and_verified (slow)."""
     from designer.design.nlp import solve_nlp
     from designer.model.parameters import numeric_leaves, problem_data
 
@@ -266,7 +267,7 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
     leaves = numeric_leaves(problem_data(problem))
     start = {v.name: leaves[v.name] for v in problem.design.variables}
     sol = solve_nlp(problem, scenarios[1:], start, intervals=4)
-    assert sol.status == "optimal" and sol.iterations <= 60
+    assert sol.status == "optimal" and sol.iterations <= 40
     assert sol.objective == pytest.approx(_initial_imbalance(sol.variables), rel=1e-6)
     assert sol.objective == pytest.approx(331.536, rel=1e-3)
 
