@@ -464,12 +464,7 @@ def simulated_worst(problem, values: dict, criteria, margin: float) -> float:
 
     compiled = compiled_model(problem)
     traj = integrate(compiled, compiled.model.parameter_vector(values))
-    worst = math.inf
-    for name in criteria:
-        hist = history.evaluate(traj, name, margin)
-        for j in compiled.model.separating:
-            worst = min(worst, hist.strapons[j].min_clearance)
-    return worst
+    return history.least_clearance(traj, criteria, margin)
 
 
 def _verify(problem, evaluator, axes, scenarios, criteria, margin, env, boundary, lattice, lo, span):

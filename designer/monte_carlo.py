@@ -346,10 +346,10 @@ def _quantiles(v: np.ndarray) -> dict:
 # worst cases
 
 
-def worst_case_toml(problem, values: dict, header: str) -> str:
+def worst_case_toml(problem, values: dict, header: str, name: str | None = None) -> str:
     """The problem with ``values`` (key path -> number) set, as a problem
     file for ``designer simulate`` (no dispersions, scenarios, design or
-    envelope section)."""
+    envelope section), named ``name`` (default the problem's)."""
     import tomlkit
 
     from designer.model.parameters import editable_data, set_path
@@ -359,6 +359,8 @@ def worst_case_toml(problem, values: dict, header: str) -> str:
         data = set_path(data, path, float(v))
     for key in RESERVED:
         data.pop(key, None)
+    if name is not None:
+        data["problem"]["name"] = name
     doc = tomlkit.document()
     for line in header.splitlines():
         doc.add(tomlkit.comment(line))
@@ -378,10 +380,7 @@ def _worst_cases(problem, job, values, arrays, k) -> tuple[list, dict]:
         header = (f"Monte Carlo worst case {rank} of {problem.name}: sample {int(i)} of "
                   f"{job['samples']}, seed {job['seed']}.\n"
                   f"Replay: designer simulate worst/{name}")
-        text = worst_case_toml(problem, case, header)
-        data = tomllib.loads(text)
-        data["problem"]["name"] = f"{problem.name}-worst-{rank:02d}"
-        text = text.replace(f'name = "{problem.name}"', f'name = "{data["problem"]["name"]}"', 1)
+        text = worst_case_toml(problem, case, header, name=f"{problem.name}-worst-{rank:02d}")
         replay = problem_from_dict(tomllib.loads(text), source=name)
         summary = designer.simulate(replay).summary
         sim = {}

@@ -114,6 +114,16 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
     return CriterionHistory(name, t, c, aux, result)
 
 
+def least_clearance(traj, criteria, margin: float) -> float:
+    """Least minimum clearance [m] over ``criteria`` and the separating
+    strap-ons of one trajectory (the refined minima of :func:`evaluate`)."""
+    worst = np.inf
+    for name in criteria:
+        hist = evaluate(traj, name, margin)
+        worst = min(worst, min(hist.strapons[j].min_clearance for j in traj.model.separating))
+    return float(worst)
+
+
 def _bracket_min(t, series, i, fun):
     lo = t[max(i - 1, 0)]
     hi = t[min(i + 1, len(t) - 1)]

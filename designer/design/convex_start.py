@@ -26,7 +26,6 @@ from there. The report goes into ``design.json`` (``start``).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -169,10 +168,7 @@ class _Evaluator:
             p = model.parameter_vector({**paths, **sc})
             traj = integrate(self.compiled, p)
             self.calls += 1
-            worst = math.inf
-            for name in self.spec.criteria:
-                hist = history.evaluate(traj, name, self.margin)
-                worst = min(worst, min(hist.strapons[j].min_clearance for j in model.separating))
+            worst = history.least_clearance(traj, self.spec.criteria, self.margin)
             clearances.append(worst - self.margin)
             objective.append(self._objective(traj, p, worst))
         J = max(objective) if self.spec.objective_scenario == "worst" else objective[0]
@@ -191,10 +187,11 @@ class _Evaluator:
         if kind == "max_min_clearance":
             return -worst
         t = traj.nodes()
-        M = np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1)
-        if kind == "core_moment_peak":
-            return float(M.max())
-        return float(math.sqrt(np.trapezoid(M**2, t) / (t[-1] - t[0])))  # core_moment_rms
+        if kind == "core_moment_rms":
+            from designer.comparison import moment_rms
+
+            return moment_rms(traj, t)
+        return float(np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1).max())
 
 
 __all__ = ["ConvexStart", "convex_start"]

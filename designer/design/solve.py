@@ -122,12 +122,9 @@ def simulated_objective(spec, verification) -> float | None:
     use = verification if spec.objective_scenario == "worst" else verification[:1]
     if spec.objective == "core_moment_peak":
         return max(r.summary["core"]["peak_disturbance_moment_magnitude"] for r in use)
-    values = []
-    for r in use:  # RMS over the window of the tabulated history (trapezoids)
-        t = r.disturbance_times
-        M = np.linalg.norm(r.disturbance[:, 3:6], axis=1)
-        values.append(float(np.sqrt(np.trapezoid(M**2, t) / (t[-1] - t[0]))))
-    return max(values)
+    from designer.comparison import moment_rms
+
+    return max(moment_rms(r.trajectory_solution, r.disturbance_times) for r in use)
 
 
 def _excursion_shortfall(verification, spec) -> float:
