@@ -120,29 +120,32 @@ def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs: ca.Function, p, x_start
     h = duration / N
     Zc = opti.variable(nx, N * d)
     Xc = ca.repmat(S, 1, N * d) * Zc
-    starts = [x_start]
     if N > 1:
         Zs = opti.variable(nx, N - 1)
         Xs = ca.repmat(S, 1, N - 1) * Zs
-        starts += [Xs[:, k] for k in range(N - 1)]
     offsets = np.array([[k + scheme.tau[j] for j in range(1, d + 1)] for k in range(N)]).ravel()
     Tc = t_start + h * ca.DM(offsets).T
     F = rhs.map(N * d)(Xc, Tc, ca.repmat(p, 1, N * d))
-    C = ca.DM(scheme.C[:, 1:])
-    Dv = ca.DM(scheme.D)
-    defects, gaps, cols, times, weights = [], [], [], [], []
-    for k in range(N):
-        P = ca.horzcat(starts[k], Xc[:, k * d:(k + 1) * d])
-        defects.append(h * F[:, k * d:(k + 1) * d] - ca.mtimes(P, C))
-        x_end = ca.mtimes(P, Dv)
-        if k < N - 1:
-            gaps.append(starts[k + 1] - x_end)
-        cols.append(P)
-        times.append(t_start + h * (k + ca.DM(scheme.tau).T))
-        weights.append(h * ca.DM(scheme.B).T)
-    opti.subject_to(ca.vec(ca.horzcat(*defects) / ca.repmat(S, 1, N * d)) == 0)
-    if gaps:
-        opti.subject_to(ca.vec(ca.horzcat(*gaps) / ca.repmat(S, 1, N - 1)) == 0)
+    # Every interval at once, by products with constant sparse matrices (a
+    # few graph nodes per phase, whatever N: the NLP's derivative graphs stay
+    # small and cheap to build and to evaluate).
+    eye = np.eye(N)
+    starts = x_start if N == 1 else ca.horzcat(x_start, Xs)  # (nx, N)
+    slope = (ca.mtimes(starts, _sparse(np.kron(eye, scheme.C[:1, 1:])))
+             + ca.mtimes(Xc, _sparse(np.kron(eye, scheme.C[1:, 1:]))))  # (nx, N d)
+    defects = h * F - slope
+    ends = starts * scheme.D[0] + ca.mtimes(Xc, _sparse(np.kron(eye, scheme.D[1:, None])))  # (nx, N)
+    opti.subject_to(ca.vec(defects / ca.repmat(S, 1, N * d)) == 0)
+    if N > 1:
+        gaps = Xs - ends[:, :N - 1]
+        opti.subject_to(ca.vec(gaps / ca.repmat(S, 1, N - 1)) == 0)
+    # points interval by interval: the start, then the collocation points
+    pick_start = np.kron(eye, np.eye(1, d + 1))  # (N, N (d+1))
+    pick_colloc = np.kron(eye, np.eye(d, d + 1, 1))  # (N d, N (d+1))
+    X = ca.mtimes(starts, _sparse(pick_start)) + ca.mtimes(Xc, _sparse(pick_colloc))
+    tau = (np.arange(N)[:, None] + scheme.tau[None, :]).ravel()
+    times = t_start + h * ca.DM(tau).T
+    weights = h * ca.DM(np.tile(scheme.B, N)).T
     if guess is not None:
         g0, gT = span
         tc = g0 + gT * offsets / N
@@ -150,4 +153,9 @@ def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs: ca.Function, p, x_start
         if N > 1:
             ts = g0 + gT * np.arange(1, N) / N
             opti.set_initial(Zs, (guess(ts) / np.asarray(S).ravel()).T)
-    return PhaseGrid(ca.horzcat(*cols), ca.horzcat(*times), ca.horzcat(*weights), x_end)
+    return PhaseGrid(X, times, weights, ends[:, N - 1])
+
+
+def _sparse(a: np.ndarray) -> ca.DM:
+    """A constant matrix with its structural zeros dropped."""
+    return ca.sparsify(ca.DM(a))

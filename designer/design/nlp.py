@@ -209,7 +209,18 @@ def total_impulse(model, p) -> ca.MX:
 def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
               verbose: bool = False, warm: dict | None = None,
               backoff: float = 0.0, excursion_backoff: float = 0.0) -> NLPSolution:
-    """Transcribe and solve the design NLP.
+    """Transcribe and solve the design NLP once (see :class:`DesignNLP`)."""
+    return DesignNLP(problem, scenarios, start, intervals, verbose).solve(
+        warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
+
+
+class DesignNLP:
+    """The design NLP of one mesh, built once and solved as often as asked.
+
+    The margin and the least permissible excursion are NLP parameters, so
+    the back-off re-solves of :func:`designer.design.solve.solve` change
+    two numbers and warm-start IPOPT instead of rebuilding the transcription
+    and its derivatives (the larger part of a solve's time).
 
     Parameters
     ----------
@@ -222,262 +233,290 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     intervals : int
         Collocation intervals over the window (shared among the phases in
         proportion to their length, at least 2 each).
-    backoff : float
-        m added to the margin in the NLP's clearance constraints (covers
-        the clearance's dip between collocation points, measured by the
-        verification).
-    excursion_backoff : float
-        deg added to ``min_excursion_deg`` likewise.
+    verbose : bool
+        Print IPOPT's iterations.
     """
-    spec = problem.design
-    cm = compiled_model(problem)
-    model = cm.model
-    fns = cm.functions
-    margin = (spec.margin if spec.margin is not None else problem.clearance.margin) + backoff
-    scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
-    smooth_fn, labels = build_smooth(model, spec.criteria)
-    zone_fn = zone_criterion.build(model)
-    n_sep = len(model.separating)
 
-    opti = ca.Opti()
-    dvars = spec.variables
-    paths = [v.name for v in dvars]
-    which = {path: i for i, v in enumerate(dvars) for path in v.paths}  # linked paths share one
-    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(start[v.name]), 1e-9)
-                      for v in dvars])
-    lower = np.array([v.lower for v in dvars]) / scale
-    upper = np.array([v.upper for v in dvars]) / scale
-    z = opti.variable(len(dvars))
-    opti.set_initial(z, np.array([start[p] for p in paths]) / scale)
-    lo_con = z >= lower
-    up_con = z <= upper
-    opti.subject_to(lo_con)
-    opti.subject_to(up_con)
-    v = z * scale
-    m_par = opti.parameter()
-    opti.set_value(m_par, margin)
+    def __init__(self, problem, scenarios: list[dict], start: dict, intervals: int,
+                 verbose: bool = False):
+        self._build(problem, scenarios, start, intervals, verbose)
 
-    # reference magnitudes from the starting simulations
-    grids: list[ScenarioGrid] = []
-    M_ref = 1.0
-    for values in scenarios:
-        p_num = model.parameter_vector({**expand_linked(dvars, start), **values})
-        traj = integrate(cm, p_num)
-        dist = traj.evaluate("disturbance", traj.nodes())[0]
-        M_ref = max(M_ref, float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))))
-        entries = [v[which[path]] if path in which else float(p_num[i])
-                   for i, path in enumerate(model.paths)]
-        p_sym = ca.vertcat(*entries)
-        grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
-                                  representatives(model, traj.p)))
+    def _build(self, problem, scenarios, start, intervals, verbose):
+        spec = problem.design
+        cm = compiled_model(problem)
+        model = cm.model
+        fns = cm.functions
+        margin = spec.margin if spec.margin is not None else problem.clearance.margin
+        scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
+        smooth_fn, labels = build_smooth(model, spec.criteria)
+        zone_fn = zone_criterion.build(model)
+        n_sep = len(model.separating)
 
-    fixed = _ModeFunctions(fns)
-    for sg in grids:
-        traj = sg.traj
-        x_all = traj.states(traj.samples)[0]
-        x_scale = np.maximum(np.abs(x_all).max(axis=0), 1e-1)
-        p_sym = sg.p
-        total = sum(ph.end - ph.start for ph in sg.phases)
-        # state at the first phase's start: releases at t = 0 already applied
-        x = ca.DM(model.initial_state())
-        first = sg.phases[0].mode
-        impulsive = 1.0 if model.mechanism != "black_box" or \
-            float(traj.p[model.index["mechanism.duration"]]) == 0 else 0.0
-        for j in range(1, model.n + 1):
-            if first[model.modes.released(j)] and j in model.separating:
-                x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
-        t0 = 0.0
-        reps = sg.reps
-        rows = [i for i, lab in enumerate(labels) if lab[1] in reps]
-        sg.labels = [labels[i] for i in rows]
-        for n_ph, ph in enumerate(sg.phases):
-            mode = ph.mode
-            dur0 = max(ph.end - ph.start, 1e-9)
-            T = opti.variable()  # in units of the window: phases can grow or shrink freely
-            opti.set_initial(T, dur0 / total)
-            Tph = total * T
-            opti.subject_to(T >= 0)
-            N = max(2, int(round(intervals * dur0 / total)))
-            guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
-            grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
-                                    guess=guess, span=(ph.start, dur0), x_scale=x_scale)
-            sg.grids.append(grid)
-            M = grid.size
-            P = ca.repmat(p_sym, 1, M)
-            G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)[rows, :]
-            con = ca.vec(G) >= m_par
-            opti.subject_to(con)
-            sg.margin_constraints.append(con)
-            sg.clearance.append(G)
-            dist = fixed.get("disturbance", mode).map(M)(grid.X, grid.t, P)[3:6, :] / M_ref
-            sg.moments.append((dist, grid.w, grid.t))
-            # the mode sequence holds: springs keep the sign of their phase
-            if model.springs:
-                delta = fixed.get("deflection", mode).map(M)(grid.X, grid.t, P)
+        opti = ca.Opti()
+        dvars = spec.variables
+        paths = [v.name for v in dvars]
+        which = {path: i for i, v in enumerate(dvars) for path in v.paths}  # linked paths share one
+        scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(start[v.name]), 1e-9)
+                          for v in dvars])
+        lower = np.array([v.lower for v in dvars]) / scale
+        upper = np.array([v.upper for v in dvars]) / scale
+        z = opti.variable(len(dvars))
+        opti.set_initial(z, np.array([start[p] for p in paths]) / scale)
+        lo_con = z >= lower
+        up_con = z <= upper
+        opti.subject_to(lo_con)
+        opti.subject_to(up_con)
+        v = z * scale
+        m_par = opti.parameter()  # margin + back-off [m]
+        zeta_par = opti.parameter()  # least permissible excursion + back-off [rad]
+
+        # reference magnitudes from the starting simulations
+        grids: list[ScenarioGrid] = []
+        M_ref = 1.0
+        for values in scenarios:
+            p_num = model.parameter_vector({**expand_linked(dvars, start), **values})
+            traj = integrate(cm, p_num)
+            dist = traj.evaluate("disturbance", traj.nodes())[0]
+            M_ref = max(M_ref, float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))))
+            entries = [v[which[path]] if path in which else float(p_num[i])
+                       for i, path in enumerate(model.paths)]
+            p_sym = ca.vertcat(*entries)
+            grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
+                                      representatives(model, traj.p)))
+
+        fixed = _ModeFunctions(fns)
+        for sg in grids:
+            traj = sg.traj
+            x_all = traj.states(traj.samples)[0]
+            x_scale = np.maximum(np.abs(x_all).max(axis=0), 1e-1)
+            p_sym = sg.p
+            total = sum(ph.end - ph.start for ph in sg.phases)
+            # state at the first phase's start: releases at t = 0 already applied
+            x = ca.DM(model.initial_state())
+            first = sg.phases[0].mode
+            impulsive = 1.0 if model.mechanism != "black_box" or \
+                float(traj.p[model.index["mechanism.duration"]]) == 0 else 0.0
+            for j in range(1, model.n + 1):
+                if first[model.modes.released(j)] and j in model.separating:
+                    x = fns[f"release_{j}"](x, 0.0, p_sym, first, impulsive)
+            t0 = 0.0
+            reps = sg.reps
+            rows = [i for i, lab in enumerate(labels) if lab[1] in reps]
+            sg.labels = [labels[i] for i in rows]
+            for n_ph, ph in enumerate(sg.phases):
+                mode = ph.mode
+                dur0 = max(ph.end - ph.start, 1e-9)
+                T = opti.variable()  # in units of the window: phases can grow or shrink freely
+                opti.set_initial(T, dur0 / total)
+                Tph = total * T
+                opti.subject_to(T >= 0)
+                N = max(2, int(round(intervals * dur0 / total)))
+                guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
+                grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
+                                        guess=guess, span=(ph.start, dur0), x_scale=x_scale)
+                sg.grids.append(grid)
+                M = grid.size
+                P = ca.repmat(p_sym, 1, M)
+                G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)[rows, :]
+                con = ca.vec(G) >= m_par
+                opti.subject_to(con)
+                sg.margin_constraints.append(con)
+                sg.clearance.append(G)
+                dist = fixed.get("disturbance", mode).map(M)(grid.X, grid.t, P)[3:6, :] / M_ref
+                sg.moments.append((dist, grid.w, grid.t))
+                # the mode sequence holds: springs keep the sign of their phase
+                if model.springs:
+                    delta = fixed.get("deflection", mode).map(M)(grid.X, grid.t, P)
+                    for j in reps:
+                        if not mode[model.modes.released(j)]:
+                            continue
+                        for k in range(len(model.springs)):
+                            i = (j - 1) * len(model.springs) + k
+                            on = mode[model.modes.contact(j, k)]
+                            opti.subject_to(((delta[i, :] if on else -delta[i, :])).T >= 0)
+                t_end = t0 + Tph
+                x_end = grid.x_end
+                if ph.boundary is not None:
+                    for te in distinct_event_times(model, p_sym, z, ph.boundary.time_events):
+                        opti.subject_to(t_end == te)
+                    event = state_event(ph.boundary, reps)
+                    if event is not None:
+                        j, k = event
+                        dl = fns["deflection"](x_end, t_end, p_sym, mode)
+                        opti.subject_to(dl[(j - 1) * len(model.springs) + k] == 0)
+                    for j in ph.boundary.releases:
+                        x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
+                x, t0 = x_end, t_end
+            last_release = event_time(model, p_sym, ("release", model.separating[0], None))
+            for j in model.separating[1:]:
+                last_release = ca.fmax(last_release, event_time(model, p_sym, ("release", j, None)))
+            window = last_release + p_sym[model.index["problem.duration"]]
+            opti.subject_to(t0 == window)
+            sg.x_end, sg.t_end = x, t0
+
+        # objective
+        kind = spec.objective
+        p0 = grids[0].p
+        use = grids if spec.objective_scenario == "worst" else grids[:1]
+        if kind == "total_impulse":
+            ref = max(float(_num(total_impulse(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
+            J = n_sep * total_impulse(model, p0) / ref
+            J_scale = ref
+        elif kind == "spring_energy":
+            ref = max(float(_num(spring_energy(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
+            J = n_sep * spring_energy(model, p0) / ref
+            J_scale = ref
+        elif kind == "core_moment_peak":
+            gamma = opti.variable()
+            opti.set_initial(gamma, 1.0)
+            for sg in use:
+                for d, _, _ in sg.moments:
+                    opti.subject_to(ca.sum1(d**2).T <= gamma)
+            J, J_scale = gamma, 1.0
+        elif kind == "core_moment_rms":
+            eta = opti.variable()
+            opti.set_initial(eta, 1.0)
+            for sg in use:
+                ms = sum(ca.dot(w.T, ca.sum1(d**2).T) for d, w, _ in sg.moments) / sg.t_end
+                opti.subject_to(ms <= eta)
+            J, J_scale = eta, 1.0
+        else:  # max_min_clearance
+            zmin = opti.variable()
+            opti.set_initial(zmin, margin)
+            for sg in use:
+                for G in sg.clearance:
+                    opti.subject_to(ca.vec(G) >= zmin)
+            J, J_scale = -zmin, 1.0
+        opti.minimize(J)
+
+        # further constraints
+        c = spec.constraints
+        D = p0[model.index["core.diameter"]]
+        d_s = p0[model.index["strapons.diameter"]]
+        for sg in grids:
+            reps = sg.reps
+            if c.final_radial_gap is not None:
+                r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
                 for j in reps:
-                    if not mode[model.modes.released(j)]:
-                        continue
-                    for k in range(len(model.springs)):
-                        i = (j - 1) * len(model.springs) + k
-                        on = mode[model.modes.contact(j, k)]
-                        opti.subject_to(((delta[i, :] if on else -delta[i, :])).T >= 0)
-            t_end = t0 + Tph
-            x_end = grid.x_end
-            if ph.boundary is not None:
-                for te in distinct_event_times(model, p_sym, z, ph.boundary.time_events):
-                    opti.subject_to(t_end == te)
-                event = state_event(ph.boundary, reps)
-                if event is not None:
-                    j, k = event
-                    dl = fns["deflection"](x_end, t_end, p_sym, mode)
-                    opti.subject_to(dl[(j - 1) * len(model.springs) + k] == 0)
-                for j in ph.boundary.releases:
-                    x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
-            x, t0 = x_end, t_end
-        last_release = event_time(model, p_sym, ("release", model.separating[0], None))
-        for j in model.separating[1:]:
-            last_release = ca.fmax(last_release, event_time(model, p_sym, ("release", j, None)))
-        window = last_release + p_sym[model.index["problem.duration"]]
-        opti.subject_to(t0 == window)
-        sg.x_end, sg.t_end = x, t0
+                    opti.subject_to(r[j - 1] - (D + d_s) / 2 >= c.final_radial_gap)
+            if c.max_final_rate is not None:
+                for j in reps:
+                    w = sg.x_end[model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
+                    opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
+            if c.max_core_moment is not None:
+                cap = (c.max_core_moment / M_ref) ** 2
+                for d, _, _ in sg.moments:
+                    opti.subject_to(ca.sum1(d**2).T <= cap)
+            if c.min_excursion_deg is not None:
+                _excursion_constraints(opti, model, fixed, sg, zeta_par)
 
-    # objective
-    kind = spec.objective
-    p0 = grids[0].p
-    use = grids if spec.objective_scenario == "worst" else grids[:1]
-    if kind == "total_impulse":
-        ref = max(float(_num(total_impulse(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
-        J = n_sep * total_impulse(model, p0) / ref
-        J_scale = ref
-    elif kind == "spring_energy":
-        ref = max(float(_num(spring_energy(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
-        J = n_sep * spring_energy(model, p0) / ref
-        J_scale = ref
-    elif kind == "core_moment_peak":
-        gamma = opti.variable()
-        opti.set_initial(gamma, 1.0)
-        for sg in use:
-            for d, _, _ in sg.moments:
-                opti.subject_to(ca.sum1(d**2).T <= gamma)
-        J, J_scale = gamma, 1.0
-    elif kind == "core_moment_rms":
-        eta = opti.variable()
-        opti.set_initial(eta, 1.0)
-        for sg in use:
-            ms = sum(ca.dot(w.T, ca.sum1(d**2).T) for d, w, _ in sg.moments) / sg.t_end
-            opti.subject_to(ms <= eta)
-        J, J_scale = eta, 1.0
-    else:  # max_min_clearance
-        zmin = opti.variable()
-        opti.set_initial(zmin, margin)
-        for sg in use:
-            for G in sg.clearance:
-                opti.subject_to(ca.vec(G) >= zmin)
-        J, J_scale = -zmin, 1.0
-    opti.minimize(J)
+        ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
+                 "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
+                 "mumps_pivtol": MUMPS_PIVTOL}
+        opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
+        self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
+        self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
+        self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
+        self.paths, self.scale, self.lower, self.upper = paths, scale, lower, upper
+        self.lo_con, self.up_con, self.grids = lo_con, up_con, grids
+        self.guess = opti.initial()  # the starting simulation's states, for every solve
 
-    # further constraints
-    c = spec.constraints
-    D = p0[model.index["core.diameter"]]
-    d_s = p0[model.index["strapons.diameter"]]
-    for sg in grids:
-        reps = sg.reps
-        if c.final_radial_gap is not None:
-            r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
-            for j in reps:
-                opti.subject_to(r[j - 1] - (D + d_s) / 2 >= c.final_radial_gap)
-        if c.max_final_rate is not None:
-            for j in reps:
-                w = sg.x_end[model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
-                opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
-        if c.max_core_moment is not None:
-            cap = (c.max_core_moment / M_ref) ** 2
-            for d, _, _ in sg.moments:
-                opti.subject_to(ca.sum1(d**2).T <= cap)
-        if c.min_excursion_deg is not None:
-            _excursion_constraints(opti, model, fixed, sg,
-                                   np.radians(c.min_excursion_deg + excursion_backoff))
+    def solve(self, warm: dict | None = None, backoff: float = 0.0,
+              excursion_backoff: float = 0.0) -> NLPSolution:
+        """Solve with the margin raised by ``backoff`` [m] and the least
+        permissible excursion by ``excursion_backoff`` [deg].
 
-    ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
-             "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
-             "mumps_pivtol": MUMPS_PIVTOL}
-    opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
-    if warm is not None:
-        opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
-    tic = time.perf_counter()
-    try:
-        sol = opti.solve()
-        val = sol.value
-    except RuntimeError:
-        val = opti.debug.value
-    wall = time.perf_counter() - tic
-    raw_val = val
-
-    def val(e):  # noqa: F811 - dense numbers whatever the sparsity
-        v = raw_val(e)
-        v = v.toarray() if hasattr(v, "toarray") else v
-        return np.asarray(v, dtype=float).ravel() if np.ndim(v) else float(v)
-
-    stats = opti.stats()
-    ipopt_status = stats.get("return_status", "unknown")
-    status = STATUS.get(ipopt_status, "failed")
-
-    zv = np.clip(np.atleast_1d(val(z)), lower, upper)  # IPOPT relaxes bounds by ~1e-8
-    variables = {path: float(zv[i] * scale[i]) for i, path in enumerate(paths)}
-    Jv = float(val(J)) * J_scale
-    objective = _objective_value(kind, Jv, M_ref)
-
-    # multipliers: the objective's sensitivity to the margin and the bounds
-    def dual(con):
+        Every solve starts from the starting simulation's states, with the
+        design variables at ``warm`` (key path -> value) if given. (Starting
+        a re-solve from the previous optimum instead saves an iteration or
+        two, but with the excursion constraint's kinks IPOPT then failed to
+        converge in 3000 iterations where this start needs 20.)
+        """
+        opti, model, spec, kind = self.opti, self.model, self.spec, self.kind
+        z, J, J_scale, M_ref = self.z, self.J, self.J_scale, self.M_ref
+        paths, scale, lower, upper = self.paths, self.scale, self.lower, self.upper
+        lo_con, up_con, grids = self.lo_con, self.up_con, self.grids
+        margin = self.margin + backoff
+        opti.set_value(self.m_par, margin)
+        need = spec.constraints.min_excursion_deg
+        opti.set_value(self.zeta_par, np.radians((need or 0.0) + excursion_backoff))
+        opti.set_initial(self.guess)
+        if warm is not None:
+            opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
+        tic = time.perf_counter()
         try:
-            return np.atleast_1d(val(opti.dual(con)))
+            sol = opti.solve()
+            val = sol.value
         except RuntimeError:
-            return None
+            val = opti.debug.value
+        wall = time.perf_counter() - tic
+        raw_val = val
 
-    to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
-    sens = 0.0
-    report = []
-    for s_i, sg in enumerate(grids):
-        for ph_i, con in enumerate(sg.margin_constraints):
-            lam = dual(con)
-            if lam is None:
-                continue
-            sens += float(np.sum(lam))
-            G = np.atleast_1d(val(ca.vec(sg.clearance[ph_i])))
-            active = int(np.sum(G - margin < 1e-6))
-            if active:
-                report.append({"constraint": "clearance >= margin", "scenario": s_i, "phase": ph_i,
-                               "active_points": active, "multiplier_sum": float(np.sum(lam))})
-    lam_lo, lam_up = dual(lo_con), dual(up_con)
-    bounds = {}
-    for i, path in enumerate(paths):
-        lo_d = 0.0 if lam_lo is None else float(lam_lo[i]) / scale[i]  # per unit of the variable
-        up_d = 0.0 if lam_up is None else float(lam_up[i]) / scale[i]
-        side = "lower" if abs(zv[i] - lower[i]) < 1e-6 else "upper" if abs(zv[i] - upper[i]) < 1e-6 else None
-        bounds[path] = (lo_d * to_units, up_d * to_units, side)
+        def val(e):  # noqa: F811 - dense numbers whatever the sparsity
+            v = raw_val(e)
+            v = v.toarray() if hasattr(v, "toarray") else v
+            return np.asarray(v, dtype=float).ravel() if np.ndim(v) else float(v)
 
-    min_clear, moment_hist, clear_hist, states = [], [], [], []
-    for sg in grids:
-        per = {}
-        hist = {}
-        ts = np.concatenate([np.atleast_1d(val(grid.t)) for grid in sg.grids])
-        G = np.concatenate([np.atleast_1d(val(ca.vec(Gp))).reshape(-1, len(sg.labels))
-                            for Gp in sg.clearance])
-        for crit in spec.criteria:
-            cols = [i for i, lab in enumerate(sg.labels) if lab[0] == crit]
-            per[crit] = float(G[:, cols].min())
-            hist[crit] = (ts, G[:, cols].min(axis=1))
-        min_clear.append(per)
-        clear_hist.append(hist)
-        Ms = np.concatenate([np.linalg.norm(np.atleast_1d(val(ca.vec(d))).reshape(-1, 3), axis=1)
-                             for d, _, _ in sg.moments]) * M_ref
-        moment_hist.append((ts, Ms))
-        X = np.concatenate([np.atleast_1d(val(ca.vec(grid.X))).reshape(-1, model.nx)
-                            for grid in sg.grids])
-        states.append((ts, X))
-    return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
-                       variables, min_clear, sens * to_units, bounds, report,
-                       moment_hist, clear_hist, states)
+        stats = opti.stats()
+        ipopt_status = stats.get("return_status", "unknown")
+        status = STATUS.get(ipopt_status, "failed")
+
+        zv = np.clip(np.atleast_1d(val(z)), lower, upper)  # IPOPT relaxes bounds by ~1e-8
+        variables = {path: float(zv[i] * scale[i]) for i, path in enumerate(paths)}
+        Jv = float(val(J)) * J_scale
+        objective = _objective_value(kind, Jv, M_ref)
+
+        # multipliers: the objective's sensitivity to the margin and the bounds
+        def dual(con):
+            try:
+                return np.atleast_1d(val(opti.dual(con)))
+            except RuntimeError:
+                return None
+
+        to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
+        sens = 0.0
+        report = []
+        for s_i, sg in enumerate(grids):
+            for ph_i, con in enumerate(sg.margin_constraints):
+                lam = dual(con)
+                if lam is None:
+                    continue
+                sens += float(np.sum(lam))
+                G = np.atleast_1d(val(ca.vec(sg.clearance[ph_i])))
+                active = int(np.sum(G - margin < 1e-6))
+                if active:
+                    report.append({"constraint": "clearance >= margin", "scenario": s_i, "phase": ph_i,
+                                   "active_points": active, "multiplier_sum": float(np.sum(lam))})
+        lam_lo, lam_up = dual(lo_con), dual(up_con)
+        bounds = {}
+        for i, path in enumerate(paths):
+            lo_d = 0.0 if lam_lo is None else float(lam_lo[i]) / scale[i]  # per unit of the variable
+            up_d = 0.0 if lam_up is None else float(lam_up[i]) / scale[i]
+            side = "lower" if abs(zv[i] - lower[i]) < 1e-6 else "upper" if abs(zv[i] - upper[i]) < 1e-6 else None
+            bounds[path] = (lo_d * to_units, up_d * to_units, side)
+
+        min_clear, moment_hist, clear_hist, states = [], [], [], []
+        for sg in grids:
+            per = {}
+            hist = {}
+            ts = np.concatenate([np.atleast_1d(val(grid.t)) for grid in sg.grids])
+            G = np.concatenate([np.atleast_1d(val(ca.vec(Gp))).reshape(-1, len(sg.labels))
+                                for Gp in sg.clearance])
+            for crit in spec.criteria:
+                cols = [i for i, lab in enumerate(sg.labels) if lab[0] == crit]
+                per[crit] = float(G[:, cols].min())
+                hist[crit] = (ts, G[:, cols].min(axis=1))
+            min_clear.append(per)
+            clear_hist.append(hist)
+            Ms = np.concatenate([np.linalg.norm(np.atleast_1d(val(ca.vec(d))).reshape(-1, 3), axis=1)
+                                 for d, _, _ in sg.moments]) * M_ref
+            moment_hist.append((ts, Ms))
+            X = np.concatenate([np.atleast_1d(val(ca.vec(grid.X))).reshape(-1, model.nx)
+                                for grid in sg.grids])
+            states.append((ts, X))
+        return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
+                           variables, min_clear, sens * to_units, bounds, report,
+                           moment_hist, clear_hist, states)
 
 
 def _excursion_constraints(opti, model, fixed, sg, zeta_min: float) -> None:

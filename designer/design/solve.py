@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from designer import scenarios as scenario_mod
-from designer.design.nlp import NLPSolution, expand_linked, solve_nlp
+from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.model.parameters import editable_data, set_path
 from designer.problem import problem_from_dict
 
@@ -193,9 +193,11 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     warm = None
     backoff = excursion_backoff = 0.0
     refinements = backoffs = 0
+    nlp = None
     while True:
-        sol = solve_nlp(problem, scenarios, start, intervals, verbose=verbose, warm=warm,
-                        backoff=backoff, excursion_backoff=excursion_backoff)
+        if nlp is None:  # a new mesh: transcribe; a back-off only re-solves
+            nlp = DesignNLP(problem, scenarios, start, intervals, verbose=verbose)
+        sol = nlp.solve(warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
         data = editable_data(problem)
         for path, value in expand_linked(spec.variables, sol.variables).items():
             data = set_path(data, path, value)
@@ -207,6 +209,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
         objective_sim = simulated_objective(spec, verification)
         history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
+                        "wall_time_s": sol.wall_time_s,
                         "objective": sol.objective, "objective_sim": objective_sim,
                         "worst_clearance_sim": worst,
                         "margin_backoff": backoff, "excursion_backoff_deg": excursion_backoff})
@@ -223,6 +226,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         elif refinements < spec.transcription.max_refinements:
             intervals *= 2
             refinements += 1
+            nlp = None
         else:
             break
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
@@ -274,7 +278,9 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
             "active_clearance": sol.constraint_report,
         },
         "solver": {"name": "ipopt", "return_status": sol.ipopt_status,
-                   "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
+                   "iterations": sol.iterations,
+                   # every solve of this result; a mesh's first includes building its derivatives
+                   "wall_time_s": sum(h["wall_time_s"] for h in history),
                    "transcription": {"scheme": spec.transcription.scheme,
                                      "degree": spec.transcription.degree,
                                      "intervals": history[-1]["intervals"]}},
