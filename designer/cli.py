@@ -117,7 +117,9 @@ def _print_design(summary: dict, out: Path) -> None:
     obj = summary["objective"]
     print(f"{summary['problem']}: {summary['status'].upper()}, "
           f"{'verified' if summary['verified'] else 'NOT VERIFIED'} by simulation")
-    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}")
+    sim = obj.get("value_sim")
+    resim = f" (re-simulated {sim:.6g})" if sim is not None else ""
+    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}{resim}")
     for path, value in summary["variables"].items():
         lo, hi = summary["bounds"][path]
         side = summary["sensitivity"]["bounds"][path]["active"]

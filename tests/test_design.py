@@ -286,3 +286,61 @@ def test_six_strapon_spring_design_is_optimal_and_verified():
     assert s["objective"]["value"] == pytest.approx(331.536, rel=1e-3)
     assert s["objective"]["value_sim"] == pytest.approx(s["objective"]["value"], rel=1e-4)
     assert s["scenarios"][0]["peak_core_moment_sim"] < 1e-6  # opposite pairs cancel
+
+
+def test_convex_start_keeps_design_constraints():
+    """The convex start sees ``[design.constraints]`` too: with the margin
+    at 0 and a 0.75 deg least permissible core excursion asked for, a
+    start at 3 kN (below the 5-6 kN where the excursion reaches 0.75 deg)
+    is moved to a level whose fresh simulation keeps the excursion, to the
+    linearisation's accuracy (0.5 % of the bound)."""
+    from designer.design.convex_start import convex_start
+
+    problem = one_variable(margin=0.0, constraints={"min_excursion_deg": 0.75},
+                           variables=[{**DESIGN["variables"][0], "initial": 3.0e3}])
+    path = "mechanism.thrusters.1.thrust"
+    out = convex_start(problem, [{}], {path: 3.0e3})
+    assert out.report["worst_violation_start"] > 0.1  # well short at the start
+    assert _min_excursion(3.0e3) < 0.75
+    assert _min_excursion(out.values[path]) >= 0.75 * (1 - 5e-3)
+
+
+def test_moment_phases_get_the_intervals_the_moment_needs():
+    """With a moment objective the intervals go where the core moment
+    changes: the spring phase (0.16 s of the 1.5 s window, where the
+    moment rises to its peak and falls) gets more than its 11 % share of
+    time, the free flight (no moment) less; without one, the shares are
+    the durations'."""
+    from designer.design.nlp import phase_intervals
+    from designer.design.phases import phases_of
+    from designer.simulation import compiled_model, integrate
+
+    problem = designer.load_problem("problems/config-a-spring-design.toml")
+    cm = compiled_model(problem)
+    traj = integrate(cm, cm.model.parameter_vector({"strapons.spring_force_factor.1": 0.9}))
+    phases = phases_of(traj)
+    by_time = phase_intervals(phases, traj, 30)
+    M = np.linalg.norm(traj.evaluate("disturbance", traj.nodes())[0][:, 3:6], axis=1)
+    by_moment = phase_intervals(phases, traj, 30, moment_ref=float(M.max()))
+    first, last = 0, len(phases) - 1
+    assert phases[first].end < 0.2 and phases[last].end == pytest.approx(1.5)
+    assert by_time[first] == round(30 * phases[first].end / 1.5)
+    assert by_moment[first] >= 2 * by_time[first]
+    assert by_moment[last] < by_time[last]
+
+
+def test_moment_peak_of_the_nlp_is_the_simulated_one():
+    """The spring design with its four stiffness and compression variables
+    on 12 intervals: the peak core moment the NLP minimises (at its
+    collocation points) is within 1 % of the re-simulated peak, because the
+    spring phase, where the peak is, gets the intervals (a mesh in
+    proportion to time missed it by 12 % on the bundled spring design)."""
+    import tomllib
+
+    with open("problems/config-a-spring-design.toml", "rb") as fh:
+        base = tomllib.load(fh)["design"]
+    design = {**base, "variables": base["variables"][:4],
+              "transcription": {"degree": 3, "intervals": 12}}
+    s = designer.solve(variant("config-a-spring-design", {"design": design})).summary
+    assert s["status"] == "optimal" and s["verified"]
+    assert s["objective"]["value"] == pytest.approx(s["objective"]["value_sim"], rel=1e-2)

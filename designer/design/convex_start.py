@@ -10,23 +10,26 @@ a few steps of sequential convex programming on the forward simulator:
    difference step of each variable (forward differences, step 1e-3 of
    the variable's scale): the objective and, per scenario, the least
    clearance over the design's criteria minus the margin (exact criteria,
-   the simulator's refined minima);
+   the simulator's refined minima) and the conditions of
+   ``[design.constraints]`` (end gap, end rates, core-moment cap, least
+   permissible excursion), each as a number that is >= 0 when kept;
 2. solve the convex quadratic program of the linearised problem in the
    scaled variables — linearised objective, linearised clearance
    constraints softened by penalised slacks (a start may be infeasible),
    the variable bounds, a trust region ``|d|_inf <= radius`` and a small
    proximal term — with cvxpy;
-3. accept the step when it reduces the constraint violation, or keeps the
-   design feasible and lowers the objective; otherwise halve the radius.
+3. accept the step when it reduces the constraint violation (the sum of
+   the shortfalls), or keeps the design feasible and lowers the objective;
+   otherwise halve the radius.
 
 It is a start, not the answer: the NLP then solves the full problem
-(constraints between simulation samples, end conditions, every scenario)
-from there. The report goes into ``design.json`` (``start``).
+(constraints at every collocation point, every scenario) from there. The report goes into ``design.json`` (``start``).
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -85,7 +88,7 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
     evaluator = _Evaluator(problem, scenarios)
     J, c = evaluator(dict(zip(names, z * scale)))
     J_ref = max(abs(J), 1e-9)
-    first = (J, _violation(c))
+    first = (J, _violation(c[evaluator.clearance_rows]), _violation(c))
     accepted = 0
     k = 0
     for k in range(1, iterations + 1):
@@ -95,12 +98,14 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
         objective = (g / J_ref) @ d + PENALTY * cp.sum(s) + PROXIMAL * cp.sum_squares(d)
         constraints = [c + A @ d + s >= 0, cp.norm(d, "inf") <= radius,
                        z + d >= lower, z + d <= upper]
-        cp.Problem(cp.Minimize(objective), constraints).solve()
+        with warnings.catch_warnings():  # "inaccurate": the simulation below judges the step
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            cp.Problem(cp.Minimize(objective), constraints).solve()
         if d.value is None:
             break
         trial = np.clip(z + d.value, lower, upper)
         J_new, c_new = evaluator(dict(zip(names, trial * scale)))
-        viol, viol_new = _violation(c), _violation(c_new)
+        viol, viol_new = _total_violation(c), _total_violation(c_new)
         better = viol_new < viol - FEASIBLE or (viol_new <= FEASIBLE and J_new < J)
         if better:
             z, J, c = trial, J_new, c_new
@@ -116,15 +121,24 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
         "iterations": k, "accepted_steps": accepted, "simulations": evaluator.calls,
         "objective_start": first[0], "objective_end": J,
         "worst_margin_violation_start_m": first[1],
-        "worst_margin_violation_end_m": _violation(c),
+        "worst_margin_violation_end_m": _violation(c[evaluator.clearance_rows]),
+        # every condition, the margins in m and the others relative to their bound
+        "worst_violation_start": first[2], "worst_violation_end": _violation(c),
         "values": values, "wall_time_s": time.perf_counter() - t_start,
     }
     return ConvexStart(values, report)
 
 
 def _violation(c: np.ndarray) -> float:
-    """m, the largest shortfall below a margin (0 when every one is kept)."""
-    return float(max(0.0, -c.min()))
+    """The largest shortfall of a condition (0 when every one is kept)."""
+    return float(max(0.0, -c.min())) if len(c) else 0.0
+
+
+def _total_violation(c: np.ndarray) -> float:
+    """The sum of the shortfalls: the merit of a step, as the QP's L1
+    penalty (the largest alone stalls when one condition is flat, e.g. a
+    zero permissible excursion while the strap-on still touches the core)."""
+    return float(np.sum(np.maximum(0.0, -c)))
 
 
 def _gradients(evaluator, names, z, scale, lower, upper, J, c):
@@ -143,7 +157,15 @@ def _gradients(evaluator, names, z, scale, lower, upper, J, c):
 
 
 class _Evaluator:
-    """Objective and clearance constraints of a design by forward simulation."""
+    """Objective and constraints of a design by forward simulation.
+
+    The constraints of each scenario, in this order: the least clearance
+    minus the margin [m]; with ``[design.constraints]``, each separating
+    strap-on's radial gap at the window's end minus ``final_radial_gap``
+    [m], its end rates' room below ``max_final_rate`` and the core moment's
+    below ``max_core_moment`` (relative to those bounds), and the least
+    permissible excursion's room above ``min_excursion_deg`` (relative).
+    """
 
     def __init__(self, problem, scenarios):
         from designer.design.nlp import expand_linked
@@ -156,6 +178,7 @@ class _Evaluator:
         self.expand = expand_linked
         self.margin = self.spec.margin if self.spec.margin is not None else problem.clearance.margin
         self.calls = 0
+        self.clearance_rows = None  # where the margins are among the constraints
 
     def __call__(self, values: dict) -> tuple[float, np.ndarray]:
         from designer.clearance import history
@@ -163,16 +186,44 @@ class _Evaluator:
 
         model = self.compiled.model
         paths = self.expand(self.spec.variables, values)
-        objective, clearances = [], []
+        objective, rows, clearance_rows = [], [], []
         for sc in self.scenarios:
             p = model.parameter_vector({**paths, **sc})
             traj = integrate(self.compiled, p)
             self.calls += 1
             worst = history.least_clearance(traj, self.spec.criteria, self.margin)
-            clearances.append(worst - self.margin)
+            clearance_rows.append(len(rows))
+            rows.append(worst - self.margin)
+            rows.extend(self._conditions(traj, p))
             objective.append(self._objective(traj, p, worst))
+        self.clearance_rows = clearance_rows
         J = max(objective) if self.spec.objective_scenario == "worst" else objective[0]
-        return float(J), np.array(clearances)
+        return float(J), np.array(rows)
+
+    def _conditions(self, traj, p) -> list[float]:
+        """``[design.constraints]`` of one simulation, >= 0 when kept."""
+        c = self.spec.constraints
+        model = self.compiled.model
+        out = []
+        if c.final_radial_gap is not None or c.max_final_rate is not None:
+            x_end, _ = traj.states([traj.end])
+        if c.final_radial_gap is not None:
+            r = traj.evaluate("clearance_zone", [traj.end])[2][0]
+            wall = (model.value(p, "core.diameter") + model.value(p, "strapons.diameter")) / 2
+            out += [float(r[j - 1] - wall - c.final_radial_gap) for j in model.separating]
+        if c.max_final_rate is not None:
+            for j in model.separating:
+                w = x_end[0, model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
+                out.append(float(1.0 - np.abs(w).max() / c.max_final_rate))
+        if c.max_core_moment is not None:
+            peak = np.linalg.norm(traj.evaluate("disturbance", traj.nodes())[0][:, 3:6], axis=1).max()
+            out.append(float(1.0 - peak / c.max_core_moment))
+        if c.min_excursion_deg is not None:
+            from designer.clearance.excursion import excursion_history
+
+            least = min(np.degrees(excursion_history(traj)["min"]), 10 * c.min_excursion_deg)
+            out.append(float(least / c.min_excursion_deg - 1.0))
+        return out
 
     def _objective(self, traj, p, worst) -> float:
         from designer.design import nlp

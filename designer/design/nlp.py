@@ -48,6 +48,7 @@ class ScenarioGrid:
     phases: list
     traj: object  # the starting design's simulation (phases, guess, scales)
     reps: list  # strap-ons that carry the constraints (see representatives)
+    intervals: list = field(default_factory=list)  # collocation intervals per phase
     labels: list = field(default_factory=list)  # (criterion, strap-on) per clearance row
     grids: list = field(default_factory=list)
     clearance: list = field(default_factory=list)  # per phase: MX (rows, points)
@@ -84,6 +85,30 @@ def _objective_value(kind, J, M_ref):
     if kind == "max_min_clearance":
         return -J
     return J
+
+
+def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = None) -> list[int]:
+    """Collocation intervals of each phase (at least 2 each).
+
+    In proportion to the phases' durations; with ``moment_ref`` [N m], in
+    proportion to the length of the curve (t / window, |M| / moment_ref) of
+    the core moment in the starting simulation instead, so that the phases
+    in which the mechanism loads the core (a spring phase of 0.16 s beside
+    1.34 s of free flight) get the points that resolve the moment's peak.
+    """
+    total = sum(ph.end - ph.start for ph in phases)
+    weights = []
+    for ph in phases:
+        dur = max(ph.end - ph.start, 1e-9)
+        if moment_ref is None:
+            weights.append(dur / total)
+            continue
+        t = np.linspace(ph.start, max(ph.end, ph.start + 1e-12), 201)
+        t = np.clip(t, 0, traj.end)
+        M = np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1) / moment_ref
+        weights.append(float(np.sum(np.hypot(np.diff(t) / total, np.diff(M)))) or dur / total)
+    share = np.asarray(weights) / sum(weights)
+    return [max(2, int(round(intervals * w))) for w in share]
 
 
 def representatives(model, p_values) -> list[int]:
@@ -285,8 +310,11 @@ class DesignNLP:
                                       representatives(model, traj.p)))
 
         fixed = _ModeFunctions(fns)
+        moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")
+                                           or spec.constraints.max_core_moment is not None)
         for sg in grids:
             traj = sg.traj
+            sg.intervals = phase_intervals(sg.phases, traj, intervals, M_ref if moment_weighted else None)
             x_all = traj.states(traj.samples)[0]
             x_scale = np.maximum(np.abs(x_all).max(axis=0), 1e-1)
             p_sym = sg.p
@@ -310,7 +338,7 @@ class DesignNLP:
                 opti.set_initial(T, dur0 / total)
                 Tph = total * T
                 opti.subject_to(T >= 0)
-                N = max(2, int(round(intervals * dur0 / total)))
+                N = sg.intervals[n_ph]
                 guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
                 grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
                                         guess=guess, span=(ph.start, dur0), x_scale=x_scale)
