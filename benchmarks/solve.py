@@ -1,12 +1,13 @@
 """Benchmark: designer's collocation solves, and single shooting with SLSQP.
 
 Run ``python benchmarks/solve.py``. Prints each bundled design problem's
-solve time (NLP build and IPOPT, verification included), and for the
-thruster problem the time of what a user would otherwise write: single
-shooting — designer's forward simulator inside
-``scipy.optimize.minimize(method="SLSQP")``, the zone clearance at every
-output sample of every scenario as constraints, finite-difference
-gradients — run to the same optimum (objective within 1e-3 relative).
+solve time (NLP build and IPOPT, verification included), and for the two
+Configuration A problems the time of what a user would otherwise write:
+single shooting — designer's forward simulator inside
+``scipy.optimize.minimize(method="SLSQP")``, the zone clearance (and the
+end gap) at every output sample of every scenario as constraints, the peak
+moment in epigraph form, finite-difference gradients — and the objective
+it reaches beside the collocation's (re-simulated for the peak moment).
 Timings are printed, never asserted.
 """
 
@@ -31,7 +32,14 @@ DESIGNS = ["config-a-thruster-design", "config-a-spring-design"]
 
 
 def single_shooting(problem):
-    """SLSQP over forward simulations; returns (objective, variables, time, simulations)."""
+    """SLSQP over forward simulations.
+
+    Returns (objective, variables, time [s], simulations). Constraints: the
+    zone clearance at every output sample of every scenario >= margin and,
+    with ``final_radial_gap``, each strap-on's end gap; ``total_impulse``
+    is the objective as it is, ``core_moment_peak`` in epigraph form (an
+    extra variable above |M| at every output sample).
+    """
     spec = problem.design
     cm = compiled_model(problem)
     model = cm.model
@@ -40,23 +48,35 @@ def single_shooting(problem):
     scale = np.array([v.scale or max(abs(v.lower), abs(v.upper)) for v in spec.variables])
     bounds = [(v.lower / s, v.upper / s) for v, s in zip(spec.variables, scale)]
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
+    gap = spec.constraints.final_radial_gap
+    peak = spec.objective == "core_moment_peak"
     count = [0]
+    cache = {}
 
     def values(z):
         return expand_linked(spec.variables, dict(zip(names, z * scale)))
 
-    def clearance(z):
-        out = []
-        for sv in scen:
-            traj = integrate(cm, model.parameter_vector({**values(z), **sv}))
-            c = traj.evaluate("clearance_zone", traj.samples)[0]
-            out.append(c[:, [j - 1 for j in model.separating]].min(axis=1) - margin)
-            count[0] += 1
-        return np.concatenate(out)
+    def simulate(z):
+        key = z.tobytes()
+        if key not in cache:
+            out = []
+            for sv in scen:
+                p = model.parameter_vector({**values(z), **sv})
+                traj = integrate(cm, p)
+                count[0] += 1
+                c = traj.evaluate("clearance_zone", traj.samples)
+                g = [c[0][:, [j - 1 for j in model.separating]].min(axis=1) - margin]
+                if gap is not None:
+                    wall = (model.value(p, "core.diameter") + model.value(p, "strapons.diameter")) / 2
+                    g.append(c[2][-1, [j - 1 for j in model.separating]] - wall - gap)
+                M = np.linalg.norm(traj.evaluate("disturbance", traj.samples)[0][:, 3:6], axis=1)
+                out.append((np.concatenate(g), M))
+            cache.clear()
+            cache[key] = out
+        return cache[key]
 
     def impulse(z):
-        v = values(z)
-        p = model.parameter_vector(v)
+        p = model.parameter_vector(values(z))
         return len(model.separating) * sum(
             model.value(p, f"mechanism.thrusters.{k}.thrust")
             * (model.value(p, f"mechanism.thrusters.{k}.burn.1") - model.value(p, f"mechanism.thrusters.{k}.burn.0"))
@@ -64,12 +84,43 @@ def single_shooting(problem):
 
     z0 = np.array([problem.design.variables[i].initial if problem.design.variables[i].initial is not None
                    else model.value(model.p_nominal, n) for i, n in enumerate(names)]) / scale
-    ref = impulse(z0)
     tic = time.perf_counter()
-    res = minimize(lambda z: impulse(z) / ref, z0, method="SLSQP", bounds=bounds,
-                   constraints=[{"type": "ineq", "fun": clearance}],
-                   options={"maxiter": 200, "ftol": 1e-10})
-    return impulse(res.x), dict(zip(names, res.x * scale)), time.perf_counter() - tic, count[0]
+    if peak:  # x = (z, gamma), gamma = (peak / M_ref)^2 as the collocation's epigraph
+        M_ref = max(float(M.max()) for _, M in simulate(z0))
+
+        def cons(x):
+            out = simulate(x[:-1])
+            return np.concatenate([g for g, _ in out] + [x[-1] - (M / M_ref) ** 2 for _, M in out])
+
+        x0 = np.append(z0, 1.0)
+        res = minimize(lambda x: x[-1], x0, method="SLSQP", bounds=bounds + [(0, None)],
+                       constraints=[{"type": "ineq", "fun": cons}],
+                       options={"maxiter": 500, "ftol": 1e-10})
+        z = res.x[:-1]
+        J = max(float(M.max()) for _, M in simulate(z))  # at the output samples
+    else:
+        ref = impulse(z0)
+        res = minimize(lambda z: impulse(z) / ref, z0, method="SLSQP", bounds=bounds,
+                       constraints=[{"type": "ineq", "fun": lambda z: np.concatenate(
+                           [g for g, _ in simulate(z)])}],
+                       options={"maxiter": 200, "ftol": 1e-10})
+        z = res.x
+        J = impulse(z)
+    wall = time.perf_counter() - tic
+    return J, dict(zip(names, z * scale)), wall, count[0], res.message
+
+
+def resimulated(problem, variables):
+    """The peak core moment [N m] and least zone clearance [m] of a design
+    over its scenarios, by designer.simulate (exact minima and peaks, not
+    the output samples)."""
+    peak, least = 0.0, np.inf
+    for sv in expand(problem):
+        r = designer.simulate(problem, values={**expand_linked(problem.design.variables, variables), **sv},
+                              estimate_error=False)
+        peak = max(peak, r.summary["core"]["peak_disturbance_moment_magnitude"])
+        least = min([least] + [e["min_clearance"]["zone"] for e in r.summary["strapons"] if e["separating"]])
+    return peak, least
 
 
 def main():
@@ -87,15 +138,21 @@ def main():
         results[name] = (s, wall)
         print(f"{name:<32}{s['status']:>10}{str(s['verified']):>10}{s['objective']['value']:>14.6g}"
               f"{wall:>11.2f}{s['solver']['wall_time_s']:>11.2f}")
-    name = "config-a-thruster-design"
-    s, wall = results[name]
-    J, variables, t_ss, sims = single_shooting(designer.load_problem(HERE.parent / "problems" / f"{name}.toml"))
-    rel = abs(J - s["objective"]["value"]) / s["objective"]["value"]
     print()
-    print(f"single shooting + SLSQP on {name}: objective {J:.6g} ({rel:.1e} from collocation), "
-          f"{t_ss:.2f} s, {sims} simulations")
-    print(f"ratio shooting time / collocation solve time = {t_ss / wall:.2f}x (target >= 20x); "
-          f"collocation solve {wall:.2f} s (target <= 3 s)")
+    for name in DESIGNS:
+        s, wall = results[name]
+        J, variables, t_ss, sims, message = single_shooting(
+            designer.load_problem(HERE.parent / "problems" / f"{name}.toml"))
+        problem = designer.load_problem(HERE.parent / "problems" / f"{name}.toml")
+        peak, least = resimulated(problem, variables)
+        ref = s["objective"]["value_sim"] or s["objective"]["value"]
+        print(f"single shooting + SLSQP on {name}: objective {J:.6g} at the output samples "
+              f"({(J - ref) / ref:+.1e} relative to collocation), {t_ss:.2f} s, {sims} simulations "
+              f"({message})")
+        print(f"  re-simulated: peak core moment {peak:.4g} N m (collocation {s['objective']['value_sim'] or 0:.4g}),"
+              f" least zone clearance {(least - s['margin']) * 1e6:+.1f} um from the margin")
+        print(f"  ratio shooting time / collocation solve time = {t_ss / wall:.2f}x (target >= 20x)")
+    print(f"thruster design solved in {results['config-a-thruster-design'][1]:.2f} s (target <= 3 s)")
 
 
 if __name__ == "__main__":
