@@ -277,7 +277,7 @@ def test_six_strapon_spring_design_is_optimal_and_verified():
     """The bundled six-strap-on design (both scenarios, 30 intervals, 29,600
     variables) is optimal and verified: every margin kept in both
     re-simulations, the 0.5 m final gap met, the peak moment the weak
-    scenario's imbalance at release. About 3 minutes; the fast test of the
+    scenario's imbalance at release. About a minute; the fast test of the
     same behaviour is test_six_strapon_weak_scenario_converges_on_a_coarse_mesh."""
     r = designer.solve(designer.load_problem(f"problems/{SIX}.toml"))
     s = r.summary
@@ -344,3 +344,14 @@ def test_moment_peak_of_the_nlp_is_the_simulated_one():
     s = designer.solve(variant("config-a-spring-design", {"design": design})).summary
     assert s["status"] == "optimal" and s["verified"]
     assert s["objective"]["value"] == pytest.approx(s["objective"]["value_sim"], rel=1e-2)
+
+
+def test_limited_memory_hessian_reaches_the_exact_hessians_optimum(solved):
+    """IPOPT with a quasi-Newton Hessian (``hessian = "limited-memory"``)
+    solves the same NLP: the same optimum (1e-6 relative: both converge to
+    IPOPT's 1e-9 tolerance on the same transcription), verified."""
+    problem = one_variable(transcription={**DESIGN["transcription"], "hessian": "limited-memory"})
+    s = designer.solve(problem).summary
+    assert s["status"] == "optimal" and s["verified"]
+    assert s["objective"]["value"] == pytest.approx(solved.summary["objective"]["value"], rel=1e-6)
+    assert s["solver"]["hessian_evaluations"] == 0 < solved.summary["solver"]["hessian_evaluations"]

@@ -75,6 +75,7 @@ class NLPSolution:
     moment_history: list  # per scenario: (t, |M|) at the points
     clearance_history: list  # per scenario: criterion -> (t, min g)
     states: list  # per scenario: (t (M,), x (M, nx)) at every collocation point
+    hessian_evaluations: int = 0  # exact Hessians IPOPT evaluated (0 with limited-memory)
 
 
 def _objective_value(kind, J, M_ref):
@@ -108,7 +109,7 @@ def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = Non
         M = np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1) / moment_ref
         weights.append(float(np.sum(np.hypot(np.diff(t) / total, np.diff(M)))) or dur / total)
     share = np.asarray(weights) / sum(weights)
-    return [max(2, int(round(intervals * w))) for w in share]
+    return [max(2, int(np.rint(intervals * w))) for w in share]
 
 
 def representatives(model, p_values) -> list[int]:
@@ -440,7 +441,8 @@ class DesignNLP:
 
         ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
                  "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
-                 "mumps_pivtol": MUMPS_PIVTOL}
+                 "mumps_pivtol": MUMPS_PIVTOL,
+             "hessian_approximation": spec.transcription.hessian}
         opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
@@ -544,7 +546,8 @@ class DesignNLP:
             states.append((ts, X))
         return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
                            variables, min_clear, sens * to_units, bounds, report,
-                           moment_hist, clear_hist, states)
+                           moment_hist, clear_hist, states,
+                           int(stats.get("n_call_nlp_hess_l", 0)))
 
 
 def _excursion_constraints(opti, model, fixed, sg, zeta_min: float) -> None:

@@ -281,8 +281,10 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
                    "iterations": sol.iterations,
                    # every solve of this result; a mesh's first includes building its derivatives
                    "wall_time_s": sum(h["wall_time_s"] for h in history),
+                   "hessian_evaluations": sol.hessian_evaluations,
                    "transcription": {"scheme": spec.transcription.scheme,
                                      "degree": spec.transcription.degree,
+                                     "hessian": spec.transcription.hessian,
                                      "intervals": history[-1]["intervals"]}},
         "mesh_history": history,
     }

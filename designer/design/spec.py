@@ -52,6 +52,9 @@ class Transcription(_Model):
     degree: Annotated[int, Field(strict=True, ge=1, le=9)] = 3
     intervals: Annotated[int, Field(strict=True, ge=2)] = 30
     max_refinements: Annotated[int, Field(strict=True, ge=0)] = 2
+    # IPOPT's Hessian of the Lagrangian: exact (built symbolically, the larger
+    # part of a big NLP's time) or limited-memory quasi-Newton (docs/design.md)
+    hessian: Literal["exact", "limited-memory"] = "exact"
 
 
 class Design(_Model):
