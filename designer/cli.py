@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from designer.errors import ProblemError
@@ -38,6 +39,7 @@ def _parser() -> argparse.ArgumentParser:
     sol.add_argument("--json", action="store_true", help="print design.json to standard output")
     sol.add_argument("--no-figures", action="store_true", help="skip the figures")
     sol.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
+    sol.add_argument("--no-progress", action="store_true", help="no stage messages on stderr")
 
     env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
                                           "verified tolerance box and ellipse)")
@@ -113,6 +115,17 @@ def _print_envelope(doc: dict, out: Path) -> None:
     print(f"  written to {out}/")
 
 
+def _stage_printer():
+    """``progress(message)`` printing each stage of a solve to stderr with
+    the seconds since the first (stdout stays the summary or the JSON)."""
+    t0 = time.perf_counter()
+
+    def say(message: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    return say
+
+
 def _print_design(summary: dict, out: Path) -> None:
     obj = summary["objective"]
     print(f"{summary['problem']}: {summary['status'].upper()}, "
@@ -131,7 +144,9 @@ def _print_design(summary: dict, out: Path) -> None:
         sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
         print(f"  scenario {sc['values'] or 'nominal'}: min clearance NLP {nlp} m, simulation {sim} m")
     s = summary["solver"]
-    print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations, {s['wall_time_s']:.2f} s, "
+    solves = len(summary.get("mesh_history", [])) or 1
+    print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations (last of {solves} solves), "
+          f"{s['wall_time_s']:.2f} s in all, "
           f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
     print(f"  written to {out}/")
 
@@ -225,7 +240,8 @@ def main(argv: list[str] | None = None) -> int:
             _save_and_report(result, result.summary, args, out, _print_simulation)
             return 0
         if args.command == "solve":
-            result = designer.solve(problem, verbose=args.verbose)
+            result = designer.solve(problem, verbose=args.verbose,
+                                    progress=None if args.no_progress else _stage_printer())
             _save_and_report(result, result.summary, args, out, _print_design)
             if result.summary["status"] != "optimal" or not result.summary["verified"]:
                 print(f"error: the design is {result.summary['status']} and "

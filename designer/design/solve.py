@@ -151,7 +151,7 @@ def _min_clearances(result) -> dict:
     return out
 
 
-def solve(problem, *, verbose: bool = False) -> DesignResult:
+def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
 
     Parameters
@@ -160,6 +160,9 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
         A problem with a ``[design]`` section.
     verbose : bool
         Print IPOPT's iterations.
+    progress : callable, optional
+        ``progress(message)`` at each stage (start, NLP build and solve,
+        verification), for a long solve's progress display.
 
     Returns
     -------
@@ -180,6 +183,8 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     intervals = spec.transcription.intervals
     import designer
 
+    say = progress or (lambda message: None)
+    say(f"simulating the starting design in {len(scenarios)} scenario(s)")
     start_sims = [designer.simulate(problem, values={**expand_linked(spec.variables, start), **values},
                                     estimate_error=False)
                   for values in scenarios]
@@ -187,6 +192,7 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     if spec.start == "convex":  # a better start by convex subproblems on the simulator
         from designer.design.convex_start import convex_start
 
+        say("improving the start by convex subproblems (cvxpy)")
         improved = convex_start(problem, scenarios, start)
         start, start_report = improved.values, improved.report
     history = []
@@ -196,8 +202,15 @@ def solve(problem, *, verbose: bool = False) -> DesignResult:
     nlp = None
     while True:
         if nlp is None:  # a new mesh: transcribe; a back-off only re-solves
+            say(f"building the NLP on {intervals} intervals and solving it (IPOPT)")
             nlp = DesignNLP(problem, scenarios, start, intervals, verbose=verbose)
+        elif backoff or excursion_backoff:
+            say(f"re-solving with the margin backed off by {backoff * 1e6:.1f} um"
+                + (f" and the excursion by {excursion_backoff:.2g} deg" if excursion_backoff else ""))
         sol = nlp.solve(warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
+        say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
+        if sol.status != "failed":
+            say("verifying the optimum by simulation")
         data = editable_data(problem)
         for path, value in expand_linked(spec.variables, sol.variables).items():
             data = set_path(data, path, value)
