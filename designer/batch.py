@@ -1015,7 +1015,6 @@ def _root(t, d, i) -> float:
     chord = float(t[i] + (t[i + 1] - t[i]) * d[i] / (d[i] - d[i + 1]))
     for j in (i - 1, i + 2):
         if 0 <= j < len(t) and j != i and j != i + 1:
-            ts = np.array([t[min(i, j)], t[i] if j > i else t[i], t[i + 1]])
             idx = sorted({i, i + 1, j})
             ts, ds = t[idx], d[idx]
             if np.all(np.diff(ts) > 0):

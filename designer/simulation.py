@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from designer.compile import FastCall, native, native_library
+from designer.compile import FastCall, native_library
 from designer.errors import SolverError
 from designer.integrator import (MAX_FACTOR, MIN_FACTOR, SAFETY, dense_output, dense_weights,
                                  dop853_step)
