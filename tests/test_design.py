@@ -307,10 +307,10 @@ def test_convex_start_keeps_design_constraints():
 
 def test_moment_phases_get_the_intervals_the_moment_needs():
     """With a moment objective the intervals go where the core moment
-    changes: the spring phase (0.16 s of the 1.5 s window, where the
-    moment rises to its peak and falls) gets more than its 11 % share of
-    time, the free flight (no moment) less; without one, the shares are
-    the durations'."""
+    changes. In the weak-spring scenario the first spring phase (0.09 s
+    of the 1.5 s window, where the moment rises towards its peak) gets at
+    least twice its share by time, the free flight (no moment) less;
+    without a moment reference the shares are the durations'."""
     from designer.design.nlp import phase_intervals
     from designer.design.phases import phases_of
     from designer.simulation import compiled_model, integrate
@@ -319,11 +319,12 @@ def test_moment_phases_get_the_intervals_the_moment_needs():
     cm = compiled_model(problem)
     traj = integrate(cm, cm.model.parameter_vector({"strapons.spring_force_factor.1": 0.9}))
     phases = phases_of(traj)
+    assert len(phases) == 5  # four spring phases, then free flight
     by_time = phase_intervals(phases, traj, 30)
     M = np.linalg.norm(traj.evaluate("disturbance", traj.nodes())[0][:, 3:6], axis=1)
     by_moment = phase_intervals(phases, traj, 30, moment_ref=float(M.max()))
     first, last = 0, len(phases) - 1
-    assert phases[first].end < 0.2 and phases[last].end == pytest.approx(1.5)
+    assert phases[first].end < 0.1 and phases[last].end == pytest.approx(1.5)
     assert by_time[first] == round(30 * phases[first].end / 1.5)
     assert by_moment[first] >= 2 * by_time[first]
     assert by_moment[last] < by_time[last]
