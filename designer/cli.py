@@ -145,7 +145,8 @@ def _print_design(summary: dict, out: Path) -> None:
         print(f"  scenario {sc['values'] or 'nominal'}: min clearance NLP {nlp} m, simulation {sim} m")
     s = summary["solver"]
     solves = len(summary.get("mesh_history", [])) or 1
-    print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations (last of {solves} solves), "
+    print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations"
+          f"{f' (last of {solves} solves)' if solves > 1 else ''}, "
           f"{s['wall_time_s']:.2f} s in all, "
           f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
     print(f"  written to {out}/")

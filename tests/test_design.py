@@ -274,7 +274,7 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
 
 @pytest.mark.slow
 def test_six_strapon_spring_design_is_optimal_and_verified():
-    """The bundled six-strap-on design (both scenarios, 30 intervals, 29,600
+    """The bundled six-strap-on design (both scenarios, 30 intervals, 28,253
     variables) is optimal and verified: every margin kept in both
     re-simulations, the 0.5 m final gap met, the peak moment the weak
     scenario's imbalance at release. About a minute; the fast test of the
@@ -325,7 +325,7 @@ def test_moment_phases_get_the_intervals_the_moment_needs():
     by_moment = phase_intervals(phases, traj, 30, moment_ref=float(M.max()))
     first, last = 0, len(phases) - 1
     assert phases[first].end < 0.1 and phases[last].end == pytest.approx(1.5)
-    assert by_time[first] == round(30 * phases[first].end / 1.5)
+    assert by_time[last] == round(30 * (1.5 - phases[last].start) / 1.5)  # the durations' shares
     assert by_moment[first] >= 2 * by_time[first]
     assert by_moment[last] < by_time[last]
 

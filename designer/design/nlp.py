@@ -76,6 +76,7 @@ class NLPSolution:
     clearance_history: list  # per scenario: criterion -> (t, min g)
     states: list  # per scenario: (t (M,), x (M, nx)) at every collocation point
     hessian_evaluations: int = 0  # exact Hessians IPOPT evaluated (0 with limited-memory)
+    intervals: list = field(default_factory=list)  # per scenario: intervals of its phases in all
 
 
 def _objective_value(kind, J, M_ref):
@@ -257,8 +258,8 @@ class DesignNLP:
     start : dict
         Starting values of the design variables (key path -> value).
     intervals : int
-        Collocation intervals over the window (shared among the phases in
-        proportion to their length, at least 2 each).
+        Collocation intervals over the window, shared among the phases by
+        :func:`phase_intervals` (at least 2 each, so the total can exceed it).
     verbose : bool
         Print IPOPT's iterations.
     """
@@ -442,7 +443,7 @@ class DesignNLP:
         ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
                  "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
-             "hessian_approximation": spec.transcription.hessian}
+                 "hessian_approximation": spec.transcription.hessian}
         opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
@@ -547,11 +548,12 @@ class DesignNLP:
         return NLPSolution(status, ipopt_status, int(stats.get("iter_count", 0)), wall, objective,
                            variables, min_clear, sens * to_units, bounds, report,
                            moment_hist, clear_hist, states,
-                           int(stats.get("n_call_nlp_hess_l", 0)))
+                           int(stats.get("n_call_nlp_hess_l", 0)),
+                           [int(sum(sg.intervals)) for sg in grids])
 
 
-def _excursion_constraints(opti, model, fixed, sg, zeta_min: float) -> None:
-    """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] at
+def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
+    """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] (an NLP parameter) at
     every collocation point, for every representative strap-on.
 
     ζ (:mod:`designer.clearance.excursion`) is the exact first-contact

@@ -298,6 +298,8 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
                    "transcription": {"scheme": spec.transcription.scheme,
                                      "degree": spec.transcription.degree,
                                      "hessian": spec.transcription.hessian,
-                                     "intervals": history[-1]["intervals"]}},
+                                     "intervals": history[-1]["intervals"],
+                                     # each phase gets at least 2, so these can exceed it
+                                     "intervals_per_scenario": sol.intervals}},
         "mesh_history": history,
     }
