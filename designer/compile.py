@@ -36,15 +36,34 @@ def jit_enabled() -> bool:
     return os.environ.get("DESIGNER_JIT", "1") != "0" and shutil.which("gcc") is not None
 
 
-def native(f: ca.Function) -> ca.Function:
-    """``f`` compiled to a shared library (cached), or ``f`` itself when
-    compilation is disabled or fails."""
-    return native_library(f)[0]
+def shared_library(name: str, source: str, flags: list[str]) -> Path:
+    """The shared library of C ``source`` compiled with ``flags``, from the
+    cache (keyed by the hash of source and flags) or compiled into it.
+
+    Raises OSError or subprocess.CalledProcessError when it cannot be built.
+    """
+    digest = hashlib.sha256((source + " ".join(flags)).encode()).hexdigest()[:24]
+    lib = cache_dir() / f"{name}-{digest}.so"
+    if not lib.exists():
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            c_file = Path(tmp, f"{name}.c")
+            c_file.write_text(source)
+            out = Path(tmp, "out.so")
+            subprocess.run(["gcc", *flags, str(c_file), "-o", str(out), "-lm"],
+                           check=True, capture_output=True)
+            # atomic: another process may be compiling the same library
+            fd, staged = tempfile.mkstemp(dir=lib.parent, suffix=".so.tmp")
+            os.close(fd)
+            shutil.copyfile(out, staged)
+            os.replace(staged, lib)
+    return lib
 
 
 def native_library(f: ca.Function) -> tuple[ca.Function, Path | None]:
-    """:func:`native` and the shared library it loaded (None when ``f`` runs
-    in CasADi's virtual machine)."""
+    """``f`` compiled to a shared library (cached) and that library, or
+    ``(f, None)`` when compilation is disabled or fails (``f`` then runs in
+    CasADi's virtual machine)."""
     if not jit_enabled():
         return f, None
     try:
@@ -53,19 +72,7 @@ def native_library(f: ca.Function) -> tuple[ca.Function, Path | None]:
             gen.add(f)
             gen.generate(tmp + os.sep)
             source = Path(tmp, f"{f.name()}.c").read_text()
-            digest = hashlib.sha256((source + " ".join(CFLAGS)).encode()).hexdigest()[:24]
-            lib = cache_dir() / f"{f.name()}-{digest}.so"
-            if not lib.exists():
-                lib.parent.mkdir(parents=True, exist_ok=True)
-                c_file = Path(tmp, f"{f.name()}.c")
-                out = Path(tmp, "out.so")
-                subprocess.run(["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
-                               check=True, capture_output=True)
-                # atomic: another process may be compiling the same library
-                fd, staged = tempfile.mkstemp(dir=lib.parent, suffix=".so.tmp")
-                os.close(fd)
-                shutil.copyfile(out, staged)
-                os.replace(staged, lib)
+        lib = shared_library(f.name(), source, CFLAGS)
         return ca.external(f.name(), str(lib)), lib
     except (OSError, subprocess.CalledProcessError, RuntimeError):
         return f, None

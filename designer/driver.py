@@ -23,16 +23,12 @@ Python loop runs.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from designer.compile import cache_dir, jit_enabled
+from designer.compile import jit_enabled, shared_library
 
 SOURCE = r"""
 #include <math.h>
@@ -185,22 +181,7 @@ def _library():
     lib = None
     if jit_enabled():
         try:
-            digest = hashlib.sha256((SOURCE + " ".join(DRIVER_CFLAGS)).encode()).hexdigest()[:24]
-            path = cache_dir() / f"dop853_driver-{digest}.so"
-            if not path.exists():
-                path.parent.mkdir(parents=True, exist_ok=True)
-                with tempfile.TemporaryDirectory() as tmp:
-                    c_file = Path(tmp, "driver.c")
-                    c_file.write_text(SOURCE)
-                    out = Path(tmp, "out.so")
-                    subprocess.run(["gcc", *DRIVER_CFLAGS, str(c_file), "-o", str(out), "-lm"],
-                                   check=True, capture_output=True)
-                    # atomic: another process may be compiling it too
-                    fd, staged = tempfile.mkstemp(dir=path.parent, suffix=".so.tmp")
-                    os.close(fd)
-                    shutil.copyfile(out, staged)
-                    os.replace(staged, path)
-            lib = ctypes.CDLL(str(path))
+            lib = ctypes.CDLL(str(shared_library("dop853_driver", SOURCE, DRIVER_CFLAGS)))
             lib.dop853_segment.restype = ctypes.c_int
             P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
             lib.dop853_segment.argtypes = [P, P, P, P, P, I, I, P, P, P, D, D, D, D, D, D, P, I,
