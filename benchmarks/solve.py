@@ -24,7 +24,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 import designer  # noqa: E402
-from designer.design.nlp import expand_linked  # noqa: E402
+from designer.design.nlp import expand_linked, surface_gap  # noqa: E402
 from designer.scenarios import expand  # noqa: E402
 from designer.simulation import compiled_model, integrate  # noqa: E402
 
@@ -67,9 +67,8 @@ def single_shooting(problem):
                 c = traj.evaluate("clearance_zone", traj.samples)
                 g = [c[0][:, [j - 1 for j in model.separating]].min(axis=1) - margin]
                 if gap is not None:
-                    wall = (model.value(p, "core.diameter") + model.value(p, "strapons.diameter")) / 2
-                    g.append(c[2][-1, [j - 1 for j in model.separating]] - wall - gap)
-                M = np.linalg.norm(traj.evaluate("disturbance", traj.samples)[0][:, 3:6], axis=1)
+                    g.append(surface_gap(model, p, c[2][-1, [j - 1 for j in model.separating]]) - gap)
+                M = traj.core_moment(traj.samples)
                 out.append((np.concatenate(g), M))
             cache.clear()
             cache[key] = out

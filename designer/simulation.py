@@ -364,6 +364,11 @@ class Trajectory:
                           else o.reshape(K, r).copy())
         return shaped
 
+    def core_moment(self, t) -> np.ndarray:
+        """Magnitude [N m] of the mechanism's moment on the core (the
+        ``disturbance`` output's moment rows, Eq. 14b) at times ``t``, (K,)."""
+        return np.linalg.norm(self.evaluate("disturbance", t)[0][:, 3:6], axis=1)
+
     def nodes(self) -> np.ndarray:
         """Samples, time events and state events, sorted [s]: the times at
         which histories are tabulated."""

@@ -321,7 +321,7 @@ def test_moment_phases_get_the_intervals_the_moment_needs():
     phases = phases_of(traj)
     assert len(phases) == 5  # four spring phases, then free flight
     by_time = phase_intervals(phases, traj, 30)
-    M = np.linalg.norm(traj.evaluate("disturbance", traj.nodes())[0][:, 3:6], axis=1)
+    M = traj.core_moment(traj.nodes())
     by_moment = phase_intervals(phases, traj, 30, moment_ref=float(M.max()))
     first, last = 0, len(phases) - 1
     assert phases[first].end < 0.1 and phases[last].end == pytest.approx(1.5)

@@ -205,18 +205,18 @@ class _Evaluator:
         c = self.spec.constraints
         model = self.compiled.model
         out = []
-        if c.final_radial_gap is not None or c.max_final_rate is not None:
-            x_end, _ = traj.states([traj.end])
         if c.final_radial_gap is not None:
-            r = traj.evaluate("clearance_zone", [traj.end])[2][0]
-            wall = (model.value(p, "core.diameter") + model.value(p, "strapons.diameter")) / 2
-            out += [float(r[j - 1] - wall - c.final_radial_gap) for j in model.separating]
+            from designer.design.nlp import surface_gap
+
+            gaps = surface_gap(model, p, traj.evaluate("clearance_zone", [traj.end])[2][0])
+            out += [float(gaps[j - 1] - c.final_radial_gap) for j in model.separating]
         if c.max_final_rate is not None:
+            x_end, _ = traj.states([traj.end])
             for j in model.separating:
-                w = x_end[0, model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
+                w = x_end[0, model.strapon_rate_slice(j)]
                 out.append(float(1.0 - np.abs(w).max() / c.max_final_rate))
         if c.max_core_moment is not None:
-            peak = np.linalg.norm(traj.evaluate("disturbance", traj.nodes())[0][:, 3:6], axis=1).max()
+            peak = traj.core_moment(traj.nodes()).max()
             out.append(float(1.0 - peak / c.max_core_moment))
         if c.min_excursion_deg is not None:
             from designer.clearance.excursion import excursion_history
@@ -242,7 +242,7 @@ class _Evaluator:
             from designer.comparison import moment_rms
 
             return moment_rms(traj, t)
-        return float(np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1).max())
+        return float(traj.core_moment(t).max())
 
 
 __all__ = ["ConvexStart", "convex_start"]

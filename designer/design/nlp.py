@@ -107,7 +107,7 @@ def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = Non
             continue
         t = np.linspace(ph.start, max(ph.end, ph.start + 1e-12), 201)
         t = np.clip(t, 0, traj.end)
-        M = np.linalg.norm(traj.evaluate("disturbance", t)[0][:, 3:6], axis=1) / moment_ref
+        M = traj.core_moment(t) / moment_ref
         weights.append(float(np.sum(np.hypot(np.diff(t) / total, np.diff(M)))) or dur / total)
     share = np.asarray(weights) / sum(weights)
     return [max(2, int(np.rint(intervals * w))) for w in share]
@@ -193,6 +193,13 @@ def state_event(boundary, reps):
     return events[0] if events else None
 
 
+def surface_gap(model, p, r):
+    """Radial gap [m] between the core's and a strap-on's surfaces when
+    the strap-on's centre of mass is ``r`` [m] from the core's axis,
+    r - (D + d) / 2 (numbers or CasADi symbols alike)."""
+    return r - (p[model.index["core.diameter"]] + p[model.index["strapons.diameter"]]) / 2
+
+
 def expand_linked(variables, values: dict) -> dict:
     """Values by variable name -> values of every key path they set."""
     return {path: values[v.name] for v in variables for path in v.paths}
@@ -266,9 +273,6 @@ class DesignNLP:
 
     def __init__(self, problem, scenarios: list[dict], start: dict, intervals: int,
                  verbose: bool = False):
-        self._build(problem, scenarios, start, intervals, verbose)
-
-    def _build(self, problem, scenarios, start, intervals, verbose):
         spec = problem.design
         cm = compiled_model(problem)
         model = cm.model
@@ -303,8 +307,7 @@ class DesignNLP:
         for values in scenarios:
             p_num = model.parameter_vector({**expand_linked(dvars, start), **values})
             traj = integrate(cm, p_num)
-            dist = traj.evaluate("disturbance", traj.nodes())[0]
-            M_ref = max(M_ref, float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))))
+            M_ref = max(M_ref, float(traj.core_moment(traj.nodes()).max()))
             entries = [v[which[path]] if path in which else float(p_num[i])
                        for i, path in enumerate(model.paths)]
             p_sym = ca.vertcat(*entries)
@@ -421,17 +424,16 @@ class DesignNLP:
 
         # further constraints
         c = spec.constraints
-        D = p0[model.index["core.diameter"]]
-        d_s = p0[model.index["strapons.diameter"]]
         for sg in grids:
             reps = sg.reps
             if c.final_radial_gap is not None:
                 r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
+                gaps = surface_gap(model, sg.p, r)
                 for j in reps:
-                    opti.subject_to(r[j - 1] - (D + d_s) / 2 >= c.final_radial_gap)
+                    opti.subject_to(gaps[j - 1] >= c.final_radial_gap)
             if c.max_final_rate is not None:
                 for j in reps:
-                    w = sg.x_end[model.strapon_slice(j).start + 10:model.strapon_slice(j).start + 13]
+                    w = sg.x_end[model.strapon_rate_slice(j)]
                     opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
             if c.max_core_moment is not None:
                 cap = (c.max_core_moment / M_ref) ** 2

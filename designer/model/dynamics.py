@@ -203,6 +203,12 @@ class SeparationModel:
         start = CORE_STATES + STRAPON_STATES * (j - 1)
         return slice(start, start + STRAPON_STATES)
 
+    @staticmethod
+    def strapon_rate_slice(j: int) -> slice:
+        """Strap-on j's body rates [rad/s] in the state (after r, v, q)."""
+        start = CORE_STATES + STRAPON_STATES * (j - 1) + 10
+        return slice(start, start + 3)
+
     def azimuth(self, j: int):
         return geometry.strapon_azimuth(self.par("strapons.azimuth_deg") * DEG, self.n, j)
 
