@@ -2,7 +2,7 @@
 
 Run ``python benchmarks/envelope.py``. In one run it prints
 
-1. cases per second of the batch evaluator (:class:`designer.batch.BatchEvaluator`)
+1. cases per second of the batch evaluator (:class:`designer.batch.evaluator.BatchEvaluator`)
    for the planar black box (``problems/config-a-example2.toml``: Δv2, Δω3,
    tail-off thrust random in the envelope's ranges) and for a 3-D thruster
    problem (``problems/config-a-thrusters-3d.toml``: both side-thruster
@@ -55,7 +55,7 @@ def symbolic_only(problem):
     """The problem with the criteria the batch evaluator runs (not coal's
     numeric distance, which the single-case simulator evaluates)."""
     import designer
-    from designer.model.parameters import editable_data, set_path
+    from designer.problem.paths import editable_data, set_path
 
     keep = [c for c in problem.clearance.criteria if c != "distance"]
     return designer.problem_from_dict(set_path(editable_data(problem), "clearance.criteria", keep),
@@ -64,7 +64,7 @@ def symbolic_only(problem):
 
 def batch_rate(problem, values, threads):
     """(cases/s wall, cases/s per CPU second, compile s, evaluator)."""
-    from designer.batch import BatchEvaluator
+    from designer.batch.evaluator import BatchEvaluator
 
     ev = BatchEvaluator(problem, threads=threads)
     n = len(next(iter(values.values())))

@@ -33,7 +33,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-import designer
+import designer  # noqa: E402  (after the path insert)
 
 PROBLEM = HERE.parent / "problems" / "config-a-thruster-montecarlo.toml"
 

@@ -129,7 +129,9 @@ def simulate_baseline(path, rtol=1e-10, atol=1e-10, t_eval=None):
     """
     m = load(path)
     T = m["duration"]
-    t_eval = np.arange(0.0, T + 0.5 * m["output_step"], m["output_step"]) if t_eval is None else np.asarray(t_eval, float)
+    if t_eval is None:
+        t_eval = np.arange(0.0, T + 0.5 * m["output_step"], m["output_step"])
+    t_eval = np.asarray(t_eval, float)
     ns = len(m["separating"])
     y = np.zeros(6 + 13 * ns)
     for k, j in enumerate(m["separating"]):                              # at rest relative to C

@@ -67,8 +67,8 @@ def run_designer(path, repeats):
     """
     t0 = time.perf_counter()
     import designer
-    from designer.simulate import sample_positions
-    from designer.simulation import RTOL, compiled_model, integrate
+    from designer.simulation.run import sample_positions
+    from designer.simulation.trajectory import RTOL, compiled_model, integrate
 
     problem = designer.load_problem(path)
     result = designer.simulate(problem)

@@ -25,8 +25,8 @@ sys.path.insert(0, str(HERE.parent))
 
 import designer  # noqa: E402
 from designer.design.nlp import expand_linked, surface_gap  # noqa: E402
-from designer.scenarios import expand  # noqa: E402
-from designer.simulation import compiled_model, integrate  # noqa: E402
+from designer.problem.scenarios import expand  # noqa: E402
+from designer.simulation.trajectory import compiled_model, integrate  # noqa: E402
 
 DESIGNS = ["config-a-thruster-design", "config-a-spring-design"]
 

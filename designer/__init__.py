@@ -1,7 +1,8 @@
 """designer: design and verification of strap-on booster separation systems.
 
 The physics is Lochan, Adimurthy & Kumar, "Separation Dynamics of Strap-On
-Boosters"; the product contract is SPEC.md.
+Boosters"; its conventions (frames, signs, units, key paths,
+outputs, exit codes) are docs/conventions.md.
 
 >>> import designer
 >>> problem = designer.load_problem("problems/config-a-example1-case1.toml")
@@ -12,24 +13,25 @@ Boosters"; the product contract is SPEC.md.
 
 from designer.errors import ProblemError, SolverError
 from designer.problem import Problem, load_problem, problem_from_dict
-from designer.design.solve import DesignResult, solve
-from designer.envelope import EnvelopeResult, envelope
-from designer.simulate import SimulationResult, simulate
+from designer.version import __version__
 
-__all__ = ["DesignResult", "EnvelopeResult", "Problem", "ProblemError", "SimulationResult",
-           "SolverError", "compare", "envelope", "load_problem", "montecarlo", "problem_from_dict",
-           "report", "simulate", "solve"]
+__all__ = ["ComparisonResult", "DesignResult", "EnvelopeResult", "MonteCarloResult", "Problem",
+           "ProblemError", "SimulationResult", "SolverError", "__version__", "compare", "envelope",
+           "load_problem", "montecarlo", "problem_from_dict", "report", "simulate", "solve"]
 
-_LAZY = {"compare": "designer.comparison", "ComparisonResult": "designer.comparison",
-         "montecarlo": "designer.monte_carlo", "MonteCarloResult": "designer.monte_carlo",
-         "report": "designer.reporting"}
+_LAZY = {"simulate": "designer.simulation.run", "SimulationResult": "designer.simulation.run",
+         "solve": "designer.design.solve", "DesignResult": "designer.design.solve",
+         "envelope": "designer.studies.envelope", "EnvelopeResult": "designer.studies.envelope",
+         "compare": "designer.studies.compare", "ComparisonResult": "designer.studies.compare",
+         "montecarlo": "designer.studies.montecarlo", "MonteCarloResult": "designer.studies.montecarlo",
+         "report": "designer.reports.html"}
+"""Public names imported on first use: ``designer check`` needs only the
+problem layer, not CasADi, the design solver, Dask or matplotlib."""
 
 
-def __getattr__(name):
-    # imported on first use: the Monte Carlo engine pulls in Dask, which is slow to import
+def __getattr__(name: str):
     if name in _LAZY:
         import importlib
 
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'designer' has no attribute {name!r}")
-__version__ = "0.1.0"

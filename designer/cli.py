@@ -1,5 +1,5 @@
 """Command line: ``designer check | simulate | solve | envelope | compare |
-montecarlo | report`` (SPEC section 5).
+montecarlo | report`` (docs/conventions.md §5).
 
 Only parses arguments and calls the public functions a notebook user
 would call. Exit codes: 0 ran (a collision is a result), 2 invalid problem
@@ -177,7 +177,7 @@ def _print_simulation(summary: dict, out: Path) -> None:
 
 def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
     """Write a result's files, then print its JSON (``--json``) or summary."""
-    from designer.output import to_json
+    from designer.results.files import to_json
 
     result.save(out, figures=not args.no_figures)
     if args.json:
@@ -188,7 +188,7 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
 
 def _compare(args) -> int:
     import designer
-    from designer.comparison import print_comparison
+    from designer.studies.compare import print_comparison
 
     problems = [designer.load_problem(f) for f in args.files]  # all valid before any work
     result = designer.compare(problems)
@@ -210,7 +210,7 @@ def _report(args) -> int:
 
 def _montecarlo(problem, args) -> int:
     import designer
-    from designer.monte_carlo import print_montecarlo
+    from designer.studies.montecarlo import print_montecarlo
 
     out = args.out if args.out is not None else Path("results") / problem.name
     result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
@@ -267,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 1
-    except Exception as exc:  # reported, not a traceback: exit 1 per SPEC
+    except Exception as exc:  # reported, not a traceback: exit 1 (docs/conventions.md §5)
         print(f"error: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     return 1

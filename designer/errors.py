@@ -1,4 +1,4 @@
-"""Exceptions that the command line maps to exit codes (SPEC section 5)."""
+"""Exceptions that the command line maps to exit codes (docs/conventions.md §5)."""
 
 from __future__ import annotations
 

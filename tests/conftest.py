@@ -8,6 +8,7 @@ from pathlib import Path
 
 import matplotlib
 import pytest
+import tomlkit
 
 matplotlib.use("Agg")
 
@@ -18,6 +19,11 @@ def problem_dict(name: str) -> dict:
     """A bundled problem file as a dict."""
     with open(PROBLEMS / f"{name}.toml", "rb") as fh:
         return tomllib.load(fh)
+
+
+def to_toml(data: dict) -> str:
+    """A problem dict as TOML text (tomlkit: inf, nested tables, arrays of tables)."""
+    return tomlkit.dumps(data)
 
 
 def variant(name: str, changes: dict) -> "designer.Problem":  # noqa: F821

@@ -34,6 +34,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from designer.criteria import history
+from designer.criteria.excursion import excursion_history
+from designer.design.nlp import expand_linked, surface_gap
+from designer.model.metrics import strapon_impulse, strapon_spring_energy
+from designer.simulation.metrics import moment_rms
+from designer.simulation.trajectory import compiled_model, integrate
+
 FD_STEP = 1e-3
 """Finite-difference step, in units of each variable's scale."""
 PENALTY = 1e3
@@ -59,7 +66,6 @@ class ConvexStart:
 
     values: dict
     report: dict = field(default_factory=dict)
-
 
 def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int = 6,
                  radius: float = 0.25) -> ConvexStart:
@@ -128,18 +134,15 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
     }
     return ConvexStart(values, report)
 
-
 def _violation(c: np.ndarray) -> float:
     """The largest shortfall of a condition (0 when every one is kept)."""
     return float(max(0.0, -c.min())) if len(c) else 0.0
-
 
 def _total_violation(c: np.ndarray) -> float:
     """The sum of the shortfalls: the merit of a step, as the QP's L1
     penalty (the largest alone stalls when one condition is flat, e.g. a
     zero permissible excursion while the strap-on still touches the core)."""
     return float(np.sum(np.maximum(0.0, -c)))
-
 
 def _gradients(evaluator, names, z, scale, lower, upper, J, c):
     """Forward (backward at an upper bound) differences of the objective
@@ -155,7 +158,6 @@ def _gradients(evaluator, names, z, scale, lower, upper, J, c):
         A[:, i] = (ci - c) / step
     return g, A
 
-
 class _Evaluator:
     """Objective and constraints of a design by forward simulation.
 
@@ -168,8 +170,6 @@ class _Evaluator:
     """
 
     def __init__(self, problem, scenarios):
-        from designer.design.nlp import expand_linked
-        from designer.simulation import compiled_model
 
         self.problem = problem
         self.spec = problem.design
@@ -181,8 +181,6 @@ class _Evaluator:
         self.clearance_rows = None  # where the margins are among the constraints
 
     def __call__(self, values: dict) -> tuple[float, np.ndarray]:
-        from designer.clearance import history
-        from designer.simulation import integrate
 
         model = self.compiled.model
         paths = self.expand(self.spec.variables, values)
@@ -206,7 +204,6 @@ class _Evaluator:
         model = self.compiled.model
         out = []
         if c.final_radial_gap is not None:
-            from designer.design.nlp import surface_gap
 
             gaps = surface_gap(model, p, traj.evaluate("clearance_zone", [traj.end])[2][0])
             out += [float(gaps[j - 1] - c.final_radial_gap) for j in model.separating]
@@ -219,30 +216,26 @@ class _Evaluator:
             peak = traj.core_moment(traj.nodes()).max()
             out.append(float(1.0 - peak / c.max_core_moment))
         if c.min_excursion_deg is not None:
-            from designer.clearance.excursion import excursion_history
 
             least = min(np.degrees(excursion_history(traj)["min"]), 10 * c.min_excursion_deg)
             out.append(float(least / c.min_excursion_deg - 1.0))
         return out
 
     def _objective(self, traj, p, worst) -> float:
-        from designer.design import nlp
 
         kind = self.spec.objective
         model = self.compiled.model
         n_sep = len(model.separating)
         if kind == "total_impulse":
-            return n_sep * float(nlp.total_impulse(model, p))
+            return n_sep * float(strapon_impulse(model, p))
         if kind == "spring_energy":
-            return n_sep * float(nlp.spring_energy(model, p))
+            return n_sep * float(strapon_spring_energy(model, p))
         if kind == "max_min_clearance":
             return -worst
         t = traj.nodes()
         if kind == "core_moment_rms":
-            from designer.comparison import moment_rms
 
             return moment_rms(traj, t)
         return float(traj.core_moment(t).max())
-
 
 __all__ = ["ConvexStart", "convex_start"]

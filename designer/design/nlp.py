@@ -16,12 +16,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from designer.clearance import build_smooth
-from designer.clearance import zone as zone_criterion
+from designer.criteria import build_smooth, excursion
+from designer.criteria import zone as zone_criterion
 from designer.design.collocation import Scheme, transcribe_phase
 from designer.design.phases import phases_of
-from designer.problem import PER_STRAPON_DEFAULTS
-from designer.simulation import compiled_model, event_time, integrate
+from designer.model.metrics import strapon_impulse, strapon_spring_energy
+from designer.problem.vehicle import PER_STRAPON_DEFAULTS
+from designer.simulation.trajectory import compiled_model, event_time, integrate
 
 MUMPS_PIVTOL = 0.1
 """MUMPS's relative pivot threshold (IPOPT's default 1e-6). The collocation
@@ -37,7 +38,6 @@ inertia is right and one or two factorisations per iteration suffice
 
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
           "Infeasible_Problem_Detected": "infeasible"}
-
 
 @dataclass
 class ScenarioGrid:
@@ -56,7 +56,6 @@ class ScenarioGrid:
     x_end: ca.MX | None = None
     t_end: ca.MX | None = None
     margin_constraints: list = field(default_factory=list)
-
 
 @dataclass
 class NLPSolution:
@@ -78,7 +77,6 @@ class NLPSolution:
     hessian_evaluations: int = 0  # exact Hessians IPOPT evaluated (0 with limited-memory)
     intervals: list = field(default_factory=list)  # per scenario: intervals of its phases in all
 
-
 def _objective_value(kind, J, M_ref):
     if kind == "core_moment_peak":
         return M_ref * float(np.sqrt(max(J, 0.0)))
@@ -87,7 +85,6 @@ def _objective_value(kind, J, M_ref):
     if kind == "max_min_clearance":
         return -J
     return J
-
 
 def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = None) -> list[int]:
     """Collocation intervals of each phase (at least 2 each).
@@ -111,7 +108,6 @@ def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = Non
         weights.append(float(np.sum(np.hypot(np.diff(t) / total, np.diff(M)))) or dur / total)
     share = np.asarray(weights) / sum(weights)
     return [max(2, int(np.rint(intervals * w))) for w in share]
-
 
 def representatives(model, p_values) -> list[int]:
     """Separating strap-ons that stand for all the others in constraints.
@@ -141,7 +137,6 @@ def representatives(model, p_values) -> list[int]:
             out.append(j)
     return out
 
-
 def ring_symmetries(model, p_values) -> set[int]:
     """Turns ``s`` (0 < s < N, in places of the ring) that map every
     strap-on onto one with the same own values and the same role."""
@@ -153,7 +148,6 @@ def ring_symmetries(model, p_values) -> set[int]:
 
     keys = [own(j) for j in range(1, n + 1)]
     return {s for s in range(1, n) if all(keys[i] == keys[(i + s) % n] for i in range(n))}
-
 
 def distinct_event_times(model, p, z, events) -> list:
     """The times of a boundary's time events, each condition once.
@@ -173,14 +167,12 @@ def distinct_event_times(model, p, z, events) -> list:
             out.append(te)
     return out
 
-
 def _constant(expr, z) -> bool:
     """Whether a linear expression of ``z`` does not change with ``z``."""
     if not ca.depends_on(expr, z):
         return True
     slope = ca.substitute(ca.jacobian(expr, z), z, ca.DM.zeros(z.shape))
     return float(ca.norm_inf(ca.evalf(slope))) == 0.0
-
 
 def state_event(boundary, reps):
     """The spring (j, k) whose zero deflection ends a phase, or None.
@@ -192,53 +184,15 @@ def state_event(boundary, reps):
     events = [jk for jk in boundary.springs if jk[0] in reps] or list(boundary.springs)
     return events[0] if events else None
 
-
 def surface_gap(model, p, r):
     """Radial gap [m] between the core's and a strap-on's surfaces when
     the strap-on's centre of mass is ``r`` [m] from the core's axis,
     r - (D + d) / 2 (numbers or CasADi symbols alike)."""
     return r - (p[model.index["core.diameter"]] + p[model.index["strapons.diameter"]]) / 2
 
-
 def expand_linked(variables, values: dict) -> dict:
     """Values by variable name -> values of every key path they set."""
     return {path: values[v.name] for v in variables for path in v.paths}
-
-
-def spring_energy(model, p) -> ca.MX:
-    """Energy stored in one strap-on's springs at release [J], ∫_0^ρ P dδ."""
-    out = 0
-    for k, spring in enumerate(model.springs):
-        base = f"mechanism.springs.{k}"
-        rho = p[model.index[f"{base}.compression"]]
-        if spring.law == "linear":
-            out = out + 0.5 * p[model.index[f"{base}.stiffness"]] * rho**2
-        elif spring.law == "polynomial":
-            n = len(spring.force_polynomial)
-            out = out + sum(p[model.index[f"{base}.force_polynomial.{i}"]] * rho ** (i + 1) / (i + 1)
-                            for i in range(n))
-        else:
-            n = len(spring.force_table.deflection)
-            d = [p[model.index[f"{base}.force_table.deflection.{i}"]] for i in range(n)]
-            f = [p[model.index[f"{base}.force_table.force.{i}"]] for i in range(n)]
-            # trapezoids of the table clipped to [0, ρ] (held end values beyond)
-            e = f[0] * ca.fmin(ca.fmax(rho, 0), d[0])
-            for i in range(n - 1):
-                a = ca.fmin(ca.fmax(rho, d[i]), d[i + 1])
-                fa = f[i] + (f[i + 1] - f[i]) * (a - d[i]) / (d[i + 1] - d[i])
-                e = e + 0.5 * (f[i] + fa) * (a - d[i])
-            e = e + f[-1] * ca.fmax(rho - d[-1], 0)
-            out = out + e
-    return out
-
-
-def total_impulse(model, p) -> ca.MX:
-    """Side-thruster impulse of one strap-on [N s], Σ T_k (cut-off - ignition)."""
-    return sum(p[model.index[f"mechanism.thrusters.{k}.thrust"]]
-               * (p[model.index[f"mechanism.thrusters.{k}.burn.1"]]
-                  - p[model.index[f"mechanism.thrusters.{k}.burn.0"]])
-               for k in range(len(model.thrusters)))
-
 
 def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
               verbose: bool = False, warm: dict | None = None,
@@ -246,7 +200,6 @@ def solve_nlp(problem, scenarios: list[dict], start: dict, intervals: int,
     """Transcribe and solve the design NLP once (see :class:`DesignNLP`)."""
     return DesignNLP(problem, scenarios, start, intervals, verbose).solve(
         warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
-
 
 class DesignNLP:
     """The design NLP of one mesh, built once and solved as often as asked.
@@ -392,12 +345,13 @@ class DesignNLP:
         p0 = grids[0].p
         use = grids if spec.objective_scenario == "worst" else grids[:1]
         if kind == "total_impulse":
-            ref = max(float(_num(total_impulse(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
-            J = n_sep * total_impulse(model, p0) / ref
+            ref = max(float(_num(strapon_impulse(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
+            J = n_sep * strapon_impulse(model, p0) / ref
             J_scale = ref
         elif kind == "spring_energy":
-            ref = max(float(_num(spring_energy(model, model.parameter_vector(expand_linked(dvars, start))))), 1.0)
-            J = n_sep * spring_energy(model, p0) / ref
+            p_start = model.parameter_vector(expand_linked(dvars, start))
+            ref = max(float(_num(strapon_spring_energy(model, p_start))), 1.0)
+            J = n_sep * strapon_spring_energy(model, p0) / ref
             J_scale = ref
         elif kind == "core_moment_peak":
             gamma = opti.variable()
@@ -553,17 +507,15 @@ class DesignNLP:
                            int(stats.get("n_call_nlp_hess_l", 0)),
                            [int(sum(sg.intervals)) for sg in grids])
 
-
 def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
     """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] (an NLP parameter) at
     every collocation point, for every representative strap-on.
 
-    ζ (:mod:`designer.clearance.excursion`) is the exact first-contact
+    ζ (:mod:`designer.criteria.excursion`) is the exact first-contact
     angle: smooth while the binding contact event stays the same, with
     kinks where it changes. It is used as it is (no smoothing): IPOPT
     converges when the binding event does not switch at the optimum, and
     the verification checks ζ by simulation either way."""
-    from designer.clearance import excursion
 
     full = excursion.build(model)
     x, t, p, mode = (ca.SX.sym("x", model.nx), ca.SX.sym("t"), ca.SX.sym("p", len(model.paths)),
@@ -578,7 +530,6 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
         Z = fixed.get("excursion", ph.mode, zeta).map(M)(grid.X, grid.t, ca.repmat(sg.p, 1, M))
         keep = [r for r in rows if r in released]
         opti.subject_to(ca.vec(Z[keep, :]) >= zeta_min)
-
 
 class _ModeFunctions:
     """Model functions with the mode fixed (its zeros and ones folded away),
@@ -598,7 +549,6 @@ class _ModeFunctions:
             self.cache[key] = ca.Function(f"{name}_mode", [x, t, p], [f(x, t, p, ca.DM(mode))])
         return self.cache[key]
 
-
 def _sensitivity_factor(kind, J, J_scale, M_ref):
     """d(objective in its units)/d(scaled NLP objective J) at the optimum:
     the peak and RMS moments are M_ref sqrt(J), the max-min clearance -J."""
@@ -608,8 +558,5 @@ def _sensitivity_factor(kind, J, J_scale, M_ref):
         return -1.0
     return J_scale
 
-
 def _num(expr) -> float:
     return float(ca.evalf(expr)) if isinstance(expr, (ca.MX, ca.SX)) else float(expr)
-
-

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from designer.simulation import Trajectory, event_time
+from designer.simulation.trajectory import Trajectory, event_time
 
 
 @dataclass
@@ -30,7 +30,7 @@ class Boundary:
     Attributes
     ----------
     time_events : list of tuple
-        Time events ``(kind, j, k)`` (see :func:`designer.simulation.event_time`).
+        Time events ``(kind, j, k)`` (see :func:`designer.simulation.trajectory.event_time`).
     springs : list of (j, k)
         State events: springs whose deflection is zero here.
     releases : list of int

@@ -21,11 +21,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import tomlkit
 
-from designer import scenarios as scenario_mod
+from designer.design.convex_start import convex_start
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
-from designer.model.parameters import editable_data, set_path
-from designer.problem import problem_from_dict
+from designer.problem import scenarios as scenario_mod
+from designer.problem.load import problem_from_dict
+from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
+from designer.results.files import atomic_write_text, to_json
+from designer.simulation.metrics import moment_rms
+from designer.simulation.run import simulate
 
 VERIFY_TOL = 1e-3
 """m: a shortfall below this is closed by a back-off, beyond it by mesh refinement."""
@@ -68,7 +73,6 @@ class DesignResult:
 
     def save(self, directory, figures: bool = True) -> list[Path]:
         """Write design.json, design.toml and the figures."""
-        from designer.output import atomic_write_text, to_json
 
         directory = Path(directory)
         out = [atomic_write_text(directory / "design.json", to_json(self.summary)),
@@ -79,11 +83,9 @@ class DesignResult:
             out += design_figures(self, directory)
         return out
 
-
 def design_toml(problem, variables: dict) -> str:
     """The problem file with the design variables set to ``variables``,
     keeping the user's comments and layout (tomlkit)."""
-    import tomlkit
 
     try:
         doc = tomlkit.parse(Path(problem.source).read_text(encoding="utf-8"))
@@ -102,16 +104,12 @@ def design_toml(problem, variables: dict) -> str:
             node[last] = float(value)
     return tomlkit.dumps(doc)
 
-
 def _verify(optimum, scenarios, criteria):
-    import designer
-
     data = editable_data(optimum)
     data = set_path(data, "clearance.criteria",
                     list(dict.fromkeys([*optimum.clearance.criteria, *criteria])))
     checked = problem_from_dict(data, source=optimum.source)
-    return [designer.simulate(checked, values=values) for values in scenarios]
-
+    return [simulate(checked, values=values) for values in scenarios]
 
 def simulated_objective(spec, verification) -> float | None:
     """The peak (or RMS) moment objective of the re-simulations [N m]
@@ -122,10 +120,8 @@ def simulated_objective(spec, verification) -> float | None:
     use = verification if spec.objective_scenario == "worst" else verification[:1]
     if spec.objective == "core_moment_peak":
         return max(r.summary["core"]["peak_disturbance_moment_magnitude"] for r in use)
-    from designer.comparison import moment_rms
 
     return max(moment_rms(r.trajectory_solution, r.disturbance_times) for r in use)
-
 
 def _excursion_shortfall(verification, spec) -> float:
     """deg by which the re-simulations' least permissible core excursion
@@ -140,7 +136,6 @@ def _excursion_shortfall(verification, spec) -> float:
             short = max(short, need - got)
     return short
 
-
 def _min_clearances(result) -> dict:
     out = {}
     for entry in result.summary["strapons"]:
@@ -149,7 +144,6 @@ def _min_clearances(result) -> dict:
         for name, value in entry["min_clearance"].items():
             out[name] = min(out.get(name, np.inf), value)
     return out
-
 
 def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
@@ -174,23 +168,19 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     spec = problem.design
     if spec is None:
         raise ValueError(f"{problem.source}: no [design] section to solve")
-    from designer.model.parameters import numeric_leaves, problem_data
 
     leaves = numeric_leaves(problem_data(problem))
     start = {v.name: (v.initial if v.initial is not None else leaves[v.name]) for v in spec.variables}
     scenarios = scenario_mod.expand(problem)
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
     intervals = spec.transcription.intervals
-    import designer
-
     say = progress or (lambda message: None)
     say(f"simulating the starting design in {len(scenarios)} scenario(s)")
-    start_sims = [designer.simulate(problem, values={**expand_linked(spec.variables, start), **values},
+    start_sims = [simulate(problem, values={**expand_linked(spec.variables, start), **values},
                                     estimate_error=False)
                   for values in scenarios]
     start_report = {"method": "the problem's own values, simulated"}
     if spec.start == "convex":  # a better start by convex subproblems on the simulator
-        from designer.design.convex_start import convex_start
 
         say("improving the start by convex subproblems (cvxpy)")
         improved = convex_start(problem, scenarios, start)
@@ -248,7 +238,6 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
                         text, history)
-
 
 def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified, margin,
              history) -> dict:

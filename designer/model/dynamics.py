@@ -5,7 +5,7 @@ The model is written once, symbolically (CasADi SX), in terms of
 ``x``     the state (below),
 ``t``     time since separation initiation [s],
 ``p``     the parameter vector (every number of the problem, by key path;
-          see :mod:`designer.model.parameters`),
+          see :mod:`designer.problem.paths`),
 ``mode``  0/1 flags of the hybrid system: which strap-ons are released,
           which springs are in contact, which thrusters burn, whether a
           finite black box pushes, which segment of the core's attitude
@@ -39,7 +39,6 @@ import casadi as ca
 import numpy as np
 
 from designer.model import forces, geometry
-from designer.model.parameters import numeric_leaves, problem_data
 from designer.model.rotations import (
     angles_321,
     quat_constant_rate,
@@ -49,6 +48,7 @@ from designer.model.rotations import (
     rates_from_321,
     rot_x,
 )
+from designer.problem.paths import numeric_leaves, problem_data
 
 CORE_STATES = 6
 STRAPON_STATES = 13
@@ -378,7 +378,7 @@ class SeparationModel:
         It starts from its rigid motion with the core; a black box then adds
         Δx (S axes) to the position and Δθ to the 3-2-1 angles, and, when
         ``impulsive`` is 1, Δv to the body-axis velocity and Δω to the rates
-        (Eq. 6, SPEC section 2).
+        (Eq. 6, docs/conventions.md §2).
         """
         s = self.attached_state(x, t, mode, j)
         if self.mechanism != "black_box":

@@ -1,4 +1,4 @@
-"""Geometry of the vehicle at t = 0 (SPEC section 2), written once.
+"""Geometry of the vehicle at t = 0 (docs/conventions.md §2), written once.
 
 The functions take numbers or CasADi symbols; the model uses them with
 symbolic parameters, validation with the problem's numbers.
@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import casadi as ca
-import numpy as np
 
 from designer.model.rotations import rot_x
 
@@ -52,14 +51,3 @@ def spring_attachments(x_strapon, R_CB_strapon, x_core, R_CB_core, azimuth, core
     alpha = x_strapon + ca.mtimes(R_CB_strapon, _vec(strapon_point))
     beta = x_core + ca.mtimes(R_CB_core, ca.mtimes(rot_x(azimuth), _vec(core_point)))
     return alpha, beta
-
-
-def spring_initial_length(problem, spring) -> float:
-    """Distance Q [m] between a spring's attachment points at t = 0
-    (identical on every strap-on of the ring)."""
-    s = problem.strapons
-    phi = math.radians(s.azimuth_deg)
-    x0 = strapon_initial_position(s.radius, s.height, phi)
-    alpha, beta = spring_attachments(x0, rot_x(phi), ca.DM.zeros(3), ca.DM.eye(3), phi,
-                                     list(spring.core_point), list(spring.strapon_point))
-    return float(np.linalg.norm(np.array(alpha - beta, dtype=float)))

@@ -1,7 +1,7 @@
 """Rotations written once with CasADi operations.
 
 Every function accepts CasADi symbols (SX/MX) as well as numbers; numbers
-come back as ``casadi.DM``. Conventions (SPEC section 2):
+come back as ``casadi.DM``. Conventions (docs/conventions.md §2):
 
 * ``R_AB`` maps components in frame B to components in frame A
   (columns of ``R_AB`` are B's axes expressed in A).

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 
 def plot_clearance(result, *, filename=None):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 _STYLES = ["-", "--", ":", "-."]
 

@@ -6,8 +6,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.plots import show_or_save
-from designer.scenarios import label
+from designer.plots.figure import show_or_save
+from designer.problem.paths import get_path, problem_data
+from designer.problem.scenarios import label
 
 
 def _least(sim, name):
@@ -15,7 +16,6 @@ def _least(sim, name):
     hist = sim.clearances[name]
     cols = [j - 1 for j in sim.problem.separating]
     return hist.times, hist.clearance[:, cols].min(axis=1)
-
 
 def plot_design_clearance(result, *, filename=None):
     """Re-simulated clearance of the optimum per scenario and criterion."""
@@ -37,7 +37,6 @@ def plot_design_clearance(result, *, filename=None):
                          "dots: collocation points")
     return show_or_save(fig, filename)
 
-
 def plot_design_moment(result, *, filename=None):
     """Magnitude of the mechanism's moment on the core [N m] per scenario."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -52,7 +51,6 @@ def plot_design_moment(result, *, filename=None):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     return show_or_save(fig, filename)
-
 
 def plot_design_variables(result, *, filename=None):
     """Each design variable's start and optimum within its bounds."""
@@ -78,12 +76,9 @@ def plot_design_variables(result, *, filename=None):
     ax.set_title(f"Design variables: {s['objective']['name']} = {s['objective']['value']:.5g}")
     return show_or_save(fig, filename)
 
-
 def _value(problem, path):
-    from designer.model.parameters import get_path, problem_data
 
     return float(get_path(problem_data(problem), path))
-
 
 def plot_design_comparison(result, *, filename=None):
     """Starting design against the optimum, every scenario: least clearance
@@ -108,7 +103,6 @@ def plot_design_comparison(result, *, filename=None):
         a.grid(alpha=0.3)
     a1.legend(fontsize=7)
     return show_or_save(fig, filename)
-
 
 def design_figures(result, directory) -> list:
     """Every figure of a design, written into ``directory``."""

@@ -1,5 +1,5 @@
 """Figures of a specification envelope (paper Fig. 7 and more). Every
-function reads an :class:`designer.envelope.EnvelopeResult` (numbers
+function reads an :class:`designer.studies.envelope.EnvelopeResult` (numbers
 only), takes a keyword-only ``filename`` and ends in :func:`show_or_save`."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.colors import TwoSlopeNorm
+from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 

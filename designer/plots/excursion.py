@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 
 def _rot(psi):
@@ -43,7 +43,7 @@ def plot_excursion(result_like, *, filename=None):
     Parameters
     ----------
     result_like : dict or object with an ``excursion`` attribute
-        The dict of :func:`designer.clearance.excursion.excursion_history`
+        The dict of :func:`designer.criteria.excursion.excursion_history`
         (numbers only; it carries the problem's geometry).
     """
     hist = _history(result_like)

@@ -9,7 +9,7 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 SCATTER_POINTS = 5000
 """Most samples drawn in a scatter panel (evenly thinned beyond)."""

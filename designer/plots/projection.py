@@ -3,15 +3,15 @@ an animation of the separation."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle
 
-from pathlib import Path
-
 from designer.model.geometry import strapon_azimuth
-from designer.output import atomic_write
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
+from designer.results.files import atomic_write
 
 
 def _frames(poses, k, b):

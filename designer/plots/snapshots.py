@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon, Rectangle
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 
 def _outline(r, h, theta3, l_fwd, l_aft, d):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.plots import show_or_save
+from designer.plots.figure import show_or_save
 
 
 def plot_zone(result, *, filename=None):

@@ -1,0 +1,1061 @@
+"""Batch evaluation: many separations of one problem that differ only in
+their parameter values, from the one symbolic model.
+
+A case is a parameter vector ``p`` (:class:`designer.model.dynamics.SeparationModel`);
+the batch evaluator returns, per case, the minimum clearance of every
+criterion over the window, when it occurs, the first time the clearance
+falls below the margin, and the outcome. It is built from the model's own
+functions (``rhs``, ``release_<j>``, ``deflection`` and the criteria's
+``build(model)``), never from a second copy of the equations.
+
+Scheme
+------
+* **Integrator.** Classical fixed-step RK4 of the model's ``rhs`` with the
+  hybrid mode fixed per segment (its zeros fold away). The step grid of each
+  case is aligned to its time events (release, thruster ignition and
+  cut-off, end of a finite black box, attitude-table nodes): every segment
+  between two events gets ``ceil(length / h)`` equal steps, so no switch is
+  ever inside a step. Spring contact changes (state events) are located
+  iteratively: a first pass with the contact law evaluated inside the
+  right-hand side (``contact = δ > 0``), then passes whose grids are aligned
+  to the contact times found by the previous pass, until those times move by
+  less than :data:`EVENT_TIME_TOL`.
+* **Compilation.** One RK4 step per mode is generated as C
+  (:func:`designer.native.compile.native`, cached on disk) and mapped over the
+  cases of a chunk on ``threads`` cores (``Function.map(n, "thread", k)``);
+  the step length is an input, so one compiled step serves every step size
+  and segment length.
+* **Clearance samples.** Inside each step the state is interpolated by the
+  cubic Hermite polynomial of its end values and derivatives (the RK4 stage
+  derivatives, no extra model call) and every criterion is evaluated exactly
+  on it at equally spaced times, at least :data:`MIN_SAMPLES` per step and
+  at most :data:`SAMPLE_SPACING` apart (:func:`samples_per_step`).
+* **Minimum and first contact.** Every sampled local minimum (within one
+  segment) is refined by the vertex of the parabola through it and its two
+  neighbours; the minimum over the window is the least refined value, its
+  time the vertex's. The first time below the margin is the first sample
+  below it (root of the same parabola, or of the chord, in the interval
+  before it), or the earlier crossing of a refined dip between samples.
+* **Step choice.** :meth:`BatchEvaluator.choose_step` runs a sample of the
+  cases at the steps of :data:`STEP_LADDER` and at half of each, and keeps
+  the largest step whose minimum clearances change by at most ``tolerance``
+  (1e-5 m by default) when the step is halved (step doubling; RK4's error
+  and the sampling error both shrink with the step).
+
+Symmetry
+--------
+When every strap-on separates, the core's attitude is fixed (no rates, no
+attitude table) in every case, the ring is one of identical strap-ons with
+one mechanism (every per-strap-on parameter of :data:`PER_STRAPON` equal),
+the problem is invariant under the rotation by 2π/N about
+X_C1: strap-on j's motion is strap-on 1's rotated by (j − 1)·2π/N, the
+core stays on the axis (the lateral spring reactions cancel) and every
+criterion gives every strap-on the same clearance. The evaluator then
+integrates the core and strap-on 1 only: the full state is rebuilt from
+them by that rotation (positions and velocities rotated about X_C1,
+quaternions and body rates unchanged) and the model's full ``rhs`` is
+evaluated on it, so springs of every strap-on still push on the core.
+Strap-ons that do not interact (no springs) are, in addition, never
+computed at all: their derivatives are not needed and CasADi drops them.
+In any other case the full state is integrated.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from designer import criteria as clearance
+from designer.model.dynamics import CORE_STATES, STRAPON_STATES
+from designer.model.rotations import rot_x
+from designer.native.compile import native_library
+from designer.native.driver import NativeMap
+from designer.native.driver import _library as _native_driver
+from designer.problem.vehicle import PER_STRAPON_DEFAULTS
+from designer.simulation.trajectory import compiled_model, schedule, time_modes
+
+MIN_SAMPLES = 4
+"""Least clearance samples per RK4 step (at s = 0, 1/4, 1/2, 3/4 of the step)."""
+SAMPLE_SPACING = 0.035
+"""s, largest spacing of the clearance samples (long steps get more of them)."""
+STEP_LADDER = (0.4, 0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625, 0.003125, 0.0015625)
+"""Candidate maximum step lengths [s], largest first."""
+DEFAULT_TOLERANCE = 3e-5
+"""m, change of the minimum clearance allowed when the step is halved."""
+DEPTH_CUTOFF = 0.25
+"""m; cases whose clearance goes deeper than this below the margin are
+collisions whatever their exact depth: the step choice ignores them."""
+EVENT_TIME_TOL = 1e-9
+"""s, convergence of the located spring contact times."""
+MAX_EVENT_PASSES = 8
+CHUNK = 4096
+"""Cases per call of a mapped function."""
+SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release_delay.*",
+                  "mechanism.duration",
+                  "mechanism.thrusters.*.burn.*", "core.attitude_table.time.*")
+"""Parameters that :func:`designer.simulation.trajectory.schedule` reads for the time events."""
+MOMENT = "core_moment"
+"""Internal channel name of the core moment (observed as -|M|, a minimum)."""
+PER_STRAPON = tuple(f"strapons.{key}" for key in PER_STRAPON_DEFAULTS)
+"""Parameters with one entry per strap-on: the ring is symmetric only when
+they are equal."""
+_MERGE = 1e-12
+_SIZES = tuple(2 ** k for k in range(20))
+
+
+# --------------------------------------------------------------------------
+# Results
+
+
+@dataclass
+class BatchResult:
+    """Per-case results of a batch.
+
+    Attributes
+    ----------
+    criteria : list of str
+    strapons : tuple of int
+        Numbers of the separating strap-ons (the ones that decide the outcome).
+    min_clearance : dict of ndarray (n, S)
+        Criterion -> minimum clearance over the window [m] of each separating
+        strap-on (columns in the order of ``strapons``).
+    min_time : dict of ndarray (n, S)
+        Criterion -> when it occurs [s].
+    first_below : dict of ndarray (n, S)
+        Criterion -> first time the clearance falls below the margin [s]
+        (NaN when it never does).
+    margin : float
+        m.
+    final_clearance : dict of ndarray (n, S)
+        Criterion -> clearance at the end of the window [m].
+    core_moment_peak : ndarray (n,) or None
+        Peak magnitude of the mechanism's moment on the core over the
+        window (Eq. 14b) [N m], when the evaluator tracks it.
+    """
+
+    criteria: list
+    strapons: tuple
+    min_clearance: dict
+    min_time: dict
+    first_below: dict
+    margin: float
+    final_clearance: dict = field(default_factory=dict)
+    core_moment_peak: np.ndarray | None = None
+
+    @property
+    def n(self) -> int:
+        return len(next(iter(self.min_clearance.values())))
+
+    @property
+    def worst(self) -> np.ndarray:
+        """Least minimum clearance over criteria and separating strap-ons (n,) [m]."""
+        return np.min(np.stack([v.min(axis=1) for v in self.min_clearance.values()]), axis=0)
+
+    @property
+    def collision(self) -> np.ndarray:
+        """True where a criterion of a separating strap-on falls below the margin (n,)."""
+        return self.worst < self.margin
+
+    @property
+    def contact_time(self) -> np.ndarray:
+        """Earliest first-below time over criteria and strap-ons (n,) [s], NaN if clear."""
+        stack = np.stack([v for v in self.first_below.values()], axis=0)
+        with np.errstate(invalid="ignore"):
+            return np.where(np.all(np.isnan(stack), axis=(0, 2)), np.nan,
+                            np.nanmin(np.where(np.isnan(stack), np.inf, stack), axis=(0, 2)))
+
+    def case(self, i: int) -> dict:
+        """One case as a dict like ``summary.json``'s strap-on entries."""
+        out = []
+        crit = self.criteria
+        for col, j in enumerate(self.strapons):
+            out.append({"number": j,
+                        "min_clearance": {c: float(self.min_clearance[c][i, col]) for c in crit},
+                        "min_clearance_time": {c: float(self.min_time[c][i, col]) for c in crit},
+                        "first_below": {c: _nan_none(self.first_below[c][i, col]) for c in crit}})
+        return {"outcome": "collision" if self.collision[i] else "clear", "strapons": out}
+
+    @staticmethod
+    def concatenate(parts: list["BatchResult"]) -> "BatchResult":
+        first = parts[0]
+        cat = lambda name: {c: np.concatenate([getattr(r, name)[c] for r in parts])  # noqa: E731
+                            for c in first.criteria}
+        moment = None if first.core_moment_peak is None else \
+            np.concatenate([r.core_moment_peak for r in parts])
+        return BatchResult(first.criteria, first.strapons, cat("min_clearance"), cat("min_time"),
+                           cat("first_below"), first.margin, cat("final_clearance"), moment)
+
+    def take(self, index) -> "BatchResult":
+        sub = lambda d: {c: v[index] for c, v in d.items()}  # noqa: E731
+        moment = None if self.core_moment_peak is None else self.core_moment_peak[index]
+        return BatchResult(self.criteria, self.strapons, sub(self.min_clearance), sub(self.min_time),
+                           sub(self.first_below), self.margin, sub(self.final_clearance), moment)
+
+def _nan_none(v):
+    return None if np.isnan(v) else float(v)
+
+# --------------------------------------------------------------------------
+# Plans: the segments of a case
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A piece of the window with a fixed hybrid mode.
+
+    Attributes
+    ----------
+    mode : tuple of float
+        The mode flags (``dynamic`` contact flags are overridden by δ > 0).
+    release : tuple of int
+        Strap-ons released at the segment's start.
+    dynamic : bool
+        Spring contact evaluated from the state inside the right-hand side.
+    """
+
+    mode: tuple
+    release: tuple = ()
+    dynamic: bool = False
+
+@dataclass
+class _Group:
+    key: tuple  # (impulsive, segments)
+    index: np.ndarray  # case indices
+    bounds: np.ndarray  # (n, len(segments) + 1) segment boundaries [s]
+
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """How the state is reduced.
+
+    Attributes
+    ----------
+    symmetric : bool
+        Only the core and strap-on 1 are integrated (see the module notes).
+    reason : str
+        Why (or why not), in words.
+    """
+
+    symmetric: bool
+    reason: str
+
+def symmetry(model, P: np.ndarray) -> Reduction:
+    """Whether the cases ``P`` (n, n_p) are exactly symmetric under the
+    rotation of the ring (module notes)."""
+    if tuple(model.separating) != tuple(range(1, model.n + 1)):
+        return Reduction(False, "not every strap-on separates")
+    if model.n_table:
+        return Reduction(False, "the core follows an attitude table")
+    rates = [model.index[f"core.rates.{i}"] for i in range(3)]
+    if np.any(P[:, rates] != 0.0):
+        return Reduction(False, "the core rotates (core.rates != 0)")
+    for base in PER_STRAPON:
+        cols = [model.index[f"{base}.{j}"] for j in range(model.n) if f"{base}.{j}" in model.index]
+        if cols and np.any(P[:, cols] != P[:, cols[:1]]):
+            return Reduction(False, f"the strap-ons differ ({base})")
+    if model.n == 1:
+        return Reduction(True, "one strap-on")
+    return Reduction(True, f"{model.n} identical strap-ons, all separating together, core attitude "
+                           "fixed: strap-on j is strap-on 1 rotated by (j-1)*360/N deg about X_C1")
+
+class BatchEvaluator:
+    """Evaluate many cases of one problem.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+    criteria : list of str, optional
+        Criteria to evaluate (default the problem's); each must have a
+        symbolic ``build(model)``.
+    margin : float, optional
+        m (default ``problem.clearance.margin``).
+    step : float, optional
+        Maximum RK4 step [s]; chosen by :meth:`choose_step` on the first
+        batch when not given.
+    tolerance : float
+        m, the step-doubling criterion of :meth:`choose_step`.
+    threads : int
+        Cores a chunk is spread over.
+    chunk : int
+        Cases per call of a mapped function.
+    reduce : bool
+        Use the symmetry reduction when it applies exactly.
+    core_moment : bool
+        Also track the peak magnitude of the mechanism's moment on the core
+        (sampled and refined like a clearance); zero without springs.
+    """
+
+    def __init__(self, problem, criteria=None, *, margin: float | None = None,
+                 step: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
+                 threads: int = 2, chunk: int = CHUNK, reduce: bool = True,
+                 core_moment: bool = False):
+
+        self.problem = problem
+        self.compiled = compiled_model(problem)
+        self.model = self.compiled.model
+        self.criteria = list(criteria if criteria is not None else problem.clearance.criteria)
+        self.margin = float(problem.clearance.margin if margin is None else margin)
+        self.step = step
+        self.tolerance = tolerance
+        self.threads = max(1, int(threads))
+        self.chunk = int(chunk)
+        self.allow_reduction = reduce
+        self.core_moment = bool(core_moment)
+        # observed channels: the criteria, then -|M_core| (a minimum like them)
+        self.channels = self.criteria + ([MOMENT] if self.core_moment and self.model.springs else [])
+        self.step_report: dict = {}
+        self._criterion_functions = {}
+        for name in self.criteria:
+            module = clearance.criterion(name)
+            if not hasattr(module, "build") or hasattr(module, "values"):
+                raise NotImplementedError(
+                    f"criterion '{name}' has no symbolic form; the batch evaluator evaluates "
+                    f"symbolic criteria only")
+            fn = self.compiled.functions.get(f"clearance_{name}") or module.build(self.model)
+            self._criterion_functions[name] = fn
+        self._symbolic: dict = {}
+        self._refine = 1
+        self._samples = MIN_SAMPLES
+        self._calls: dict = {}
+        self.reduction: Reduction | None = None
+        self.passes = 0
+
+    # ------------------------------------------------------------------
+    # parameters
+
+    def parameter_matrix(self, values) -> np.ndarray:
+        """Cases as a matrix (n, n_p).
+
+        Parameters
+        ----------
+        values : dict of path -> array, list of dict, or ndarray (n, n_p)
+            Each path's values (scalars broadcast), one dict per case, or
+            the parameter vectors themselves.
+
+        Raises
+        ------
+        KeyError
+            A path that is not a numeric key of the problem.
+        """
+        m = self.model
+        if isinstance(values, np.ndarray):
+            return np.atleast_2d(np.asarray(values, dtype=float))
+        if isinstance(values, (list, tuple)):
+            P = np.tile(m.p_nominal, (len(values), 1))
+            for i, case in enumerate(values):
+                for path, v in case.items():
+                    if path not in m.index:
+                        raise KeyError(path)
+                    P[i, m.index[path]] = v
+            return P
+        cols = {path: np.atleast_1d(np.asarray(v, dtype=float)) for path, v in values.items()}
+        n = max([len(v) for v in cols.values()] or [1])
+        P = np.empty((n, len(m.p_nominal)))
+        P[:] = m.p_nominal
+        for path, v in cols.items():
+            if path not in m.index:
+                raise KeyError(path)
+            P[:, m.index[path]] = v
+        return P
+
+    # ------------------------------------------------------------------
+    # public
+
+    def evaluate(self, values, *, step: float | None = None, progress=None) -> BatchResult:
+        """Evaluate the cases ``values`` (see :meth:`parameter_matrix`).
+
+        Parameters
+        ----------
+        step : float, optional
+            Maximum step [s] for this call (default the evaluator's, chosen
+            on a sample of these cases if it has none).
+        progress : callable, optional
+            Called with the number of cases finished (final pass).
+        """
+        P = self.parameter_matrix(values)
+        if step is None:
+            if self.step is None:
+                self.choose_step(P[_spread(len(P), 24)])
+            step = self.step
+        return self._evaluate(P, step, progress)
+
+    def choose_step(self, values, ladder=STEP_LADDER) -> float:
+        """Choose the maximum step by step doubling on sample cases.
+
+        The chosen step is the largest of ``ladder`` whose minimum
+        clearances and clearances at the end of the window (every criterion
+        and strap-on, cases not deeper than :data:`DEPTH_CUTOFF` below the
+        margin) differ from those at half the step by at most ``tolerance``;
+        ``step_report`` records the change. (The end value measures the
+        integration error even where the minimum is at the release.)
+        """
+        P = self.parameter_matrix(values)
+        P = np.vstack([self.model.p_nominal, P])
+        history = []
+        for h in ladder:
+            # halve every step exactly (twice the steps of each segment)
+            coarse = _matrix(self._evaluate(P, h))
+            fine = _matrix(self._evaluate(P, h, refine=2))
+            keep = (fine >= self.margin - DEPTH_CUTOFF) & (coarse >= self.margin - DEPTH_CUTOFF)
+            if not keep.any():  # every sample is deep: judge them all
+                keep[:] = True
+            change = float(np.max(np.abs(coarse - fine)[keep], initial=0.0))
+            history.append({"step": h, "change_on_halving_m": change})
+            if change <= self.tolerance:
+                self.step = h
+                break
+        else:
+            self.step = ladder[-1]
+        self.step_report = {"step": self.step, "tolerance_m": self.tolerance,
+                            "sample_cases": int(len(P)), "ladder": history}
+        return self.step
+
+    def describe(self) -> dict:
+        """How the batch was computed (for result documents)."""
+        return {
+            "method": "fixed-step RK4 of the model's rhs, step grid aligned to the time events "
+                      "(and to located spring contact changes), compiled to C and mapped over cases",
+            "max_step_s": self.step,
+            "step_choice": self.step_report or "given",
+            "samples_per_step": None if self.step is None else samples_per_step(self.step),
+            "refinement": "criteria evaluated on the cubic Hermite interpolant of the state at "
+                          f"{MIN_SAMPLES} or more points per step, at most {SAMPLE_SPACING} s apart; "
+                          "every sampled local minimum refined "
+                          "by the vertex of the parabola through it and its neighbours",
+            "symmetry": None if self.reduction is None else
+            {"reduced": self.reduction.symmetric, "reason": self.reduction.reason},
+            "threads": self.threads,
+            "event_passes": self.passes,
+        }
+
+    def compile(self) -> None:
+        """Build and compile every function the nominal case needs (to time
+        compilation apart from evaluation)."""
+        self._evaluate(self.model.p_nominal[None, :], self.step or STEP_LADDER[0])
+
+    # ------------------------------------------------------------------
+    # driver
+
+    def _evaluate(self, P: np.ndarray, h: float, progress=None, refine: int = 1) -> BatchResult:
+        self.reduction = symmetry(self.model, P) if self.allow_reduction else \
+            Reduction(False, "reduction disabled")
+        base = self._time_groups(P)
+        has_springs = bool(self.model.springs)
+        self._refine = refine
+        self._samples = samples_per_step(h)
+        if not has_springs:
+            self.passes = 1
+            return self._run_groups(base, P, h, progress)[0]
+        # spring contact changes: located pass after pass, each case until
+        # its own contact times stop moving (its result never depends on
+        # the other cases of the batch)
+        n = len(P)
+        out = None
+        active = np.arange(n)
+        previous = None
+        groups = self._dynamic_groups(base)
+        self.passes = 0
+        for k in range(MAX_EVENT_PASSES):
+            result, samples = self._run_groups(groups, P[active], h, None, keep_deflection=True)
+            events = self._locate_contacts(samples, len(active))
+            if previous is None:
+                done = np.zeros(len(active), dtype=bool)
+            else:
+                done = np.array([_events_converged([a], [b]) for a, b in zip(previous, events)])
+            if k == MAX_EVENT_PASSES - 1:
+                done[:] = True
+            out = _store(out, result, active, done, n)
+            self.passes = k + 1
+            active = active[~done]
+            previous = [e for e, d in zip(events, done) if not d]
+            if not len(active):
+                break
+            groups = self._event_groups(P[active], previous)
+        if progress is not None:
+            progress(n)
+        return out
+
+    def _run_groups(self, groups, P, h, progress, keep_deflection=False):
+        n = len(P)
+        parts = {}
+        samples = {}
+        for g in groups:
+            for start in range(0, len(g.index), self.chunk):
+                idx = g.index[start:start + self.chunk]
+                out = self._run_padded(g.key, P[idx], g.bounds[start:start + self.chunk], h)
+                parts[start, id(g)] = (idx, self._reduce(*out[:4]))
+                if keep_deflection:
+                    samples[start, id(g)] = (idx, out[0], out[4], out[2])
+                if progress is not None:
+                    progress(len(idx))
+        result = _scatter(list(parts.values()), n, self)
+        return result, list(samples.values())
+
+    # ------------------------------------------------------------------
+    # plans
+
+    def _base_mode(self) -> np.ndarray:
+        return np.zeros(self.model.modes.size)
+
+    def _schedule_columns(self) -> list[int]:
+        return [i for path, i in self.model.index.items()
+                if any(fnmatch.fnmatchcase(path, pat) for pat in SCHEDULE_PATHS)]
+
+    def _time_plan(self, p: np.ndarray):
+        """Segments and boundaries of one case from its time events."""
+        m = self.model
+        sched = schedule(m, p)
+        grid = sorted(set(np.round([0.0, *sched.breakpoints(), sched.end], 12)))
+        grid = [t for t in grid if t <= sched.end + _MERGE]
+        segments = []
+        mode = self._base_mode()
+        released: set = set()
+        for a, b in zip(grid[:-1], grid[1:]):
+            rel = _released_at(sched, a, released)
+            released.update(rel)
+            mode = time_modes(m, sched, 0.5 * (a + b), mode)
+            segments.append(Segment(tuple(mode), rel))
+        return (bool(sched.impulsive), tuple(segments)), np.array(grid, dtype=float), sched
+
+    def _time_groups(self, P) -> list[_Group]:
+        cols = self._schedule_columns()
+        if np.all(P[:, cols] == P[0, cols]):
+            uniq, inverse = P[:1, cols], np.zeros(len(P), dtype=int)
+        else:
+            uniq, inverse = np.unique(P[:, cols], axis=0, return_inverse=True)
+            inverse = np.asarray(inverse).reshape(-1)
+        by_key: dict = {}
+        for u in range(len(uniq)):
+            rows = np.nonzero(inverse == u)[0]
+            key, bounds, _ = self._time_plan(P[rows[0]])
+            by_key.setdefault(key, []).append((rows, bounds))
+        return [_Group(key, np.concatenate([r for r, _ in items]),
+                       np.vstack([np.tile(b, (len(r), 1)) for r, b in items]))
+                for key, items in by_key.items()]
+
+    def _dynamic_groups(self, groups) -> list[_Group]:
+        """Spring contact from the state in every segment after a release."""
+        out = []
+        for g in groups:
+            impulsive, segs = g.key
+            L = self.model.modes
+            segs = tuple(Segment(s.mode, s.release,
+                                 any(s.mode[L.released(j)] for j in self.model.separating))
+                         for s in segs)
+            out.append(_Group((impulsive, segs), g.index, g.bounds))
+        return out
+
+    def _spring_rows(self):
+        """(strap-on, spring) of each deflection row."""
+        return [(j, k) for j in self._evaluated_strapons() for k in range(len(self.model.springs))]
+
+    def _locate_contacts(self, samples, n) -> list:
+        """Per case: sorted contact changes ``(time, j, k, on)`` found on the
+        deflection samples (linear interpolation of δ between samples of the
+        released part of the window)."""
+        rows = self._spring_rows()
+        events = [None] * n
+        for idx, t, D, seg in samples:
+            for c, case in enumerate(idx):
+                found = []
+                for r, (j, k) in enumerate(rows):
+                    d = D[c, :, r]
+                    tt = t[c]
+                    ok = ~np.isnan(d)
+                    d, tt = d[ok], tt[ok]
+                    on = d > 0
+                    flips = np.nonzero(on[1:] != on[:-1])[0]
+                    for i in flips:
+                        if tt[i + 1] <= tt[i]:
+                            continue  # a release jump, not a crossing
+                        found.append((_root(tt, d, i), j, k, bool(on[i + 1])))
+                events[case] = sorted(found)
+        return events
+
+    def _event_groups(self, P, events) -> list[_Group]:
+        """Plans whose segments end at the contact changes found."""
+        m = self.model
+        L = m.modes
+        symmetric = self.reduction.symmetric
+        by_key: dict = {}
+        cache: dict = {}
+        cols = self._schedule_columns()
+        for i in range(len(P)):
+            ck = tuple(P[i, cols])
+            if ck not in cache:
+                cache[ck] = self._time_plan(P[i])
+            (impulsive, segs), grid, sched = cache[ck]
+            ev = events[i]
+            times = sorted(set([*grid, *[e[0] for e in ev]]))
+            segments = []
+            contact = {}
+            released: set = set()
+            mode = self._base_mode()
+            for a, b in zip(times[:-1], times[1:]):
+                rel = _released_at(sched, a, released)
+                if rel:
+                    for j in rel:
+                        for k in range(len(m.springs)):
+                            contact[j, k] = True  # δ = compression > 0 at release
+                released.update(rel)
+                for te, j, k, on in ev:
+                    if te <= a + _MERGE:
+                        contact[j, k] = on
+                mode = time_modes(m, sched, 0.5 * (a + b), mode)
+                flags = mode.copy()
+                for jj in m.separating:
+                    for k in range(len(m.springs)):
+                        src = (1 if symmetric else jj, k)
+                        on = jj in released and contact.get(src, False)
+                        flags[L.contact(jj, k)] = 1.0 if on else 0.0
+                segments.append(Segment(tuple(flags), rel))
+            key = (impulsive, tuple(segments))
+            by_key.setdefault(key, []).append((i, np.array(times)))
+        return [_Group(key, np.array([i for i, _ in items]), np.vstack([b for _, b in items]))
+                for key, items in by_key.items()]
+
+    # ------------------------------------------------------------------
+    # symbolic pieces (built from the model's functions)
+
+    def _evaluated_strapons(self) -> tuple:
+        return (1,) if self.reduction.symmetric else tuple(self.model.separating)
+
+    @property
+    def n_state(self) -> int:
+        return CORE_STATES + STRAPON_STATES if self.reduction.symmetric else self.model.nx
+
+    def _embed(self, x):
+        """The full state from the integrated one (module notes)."""
+        m = self.model
+        if not self.reduction.symmetric:
+            return x
+        s1 = x[CORE_STATES:CORE_STATES + STRAPON_STATES]
+        parts = [x[0:CORE_STATES]]
+        for j in range(1, m.n + 1):
+            R = rot_x(2 * math.pi * (j - 1) / m.n)
+            parts.append(ca.vertcat(ca.mtimes(R, s1[0:3]), ca.mtimes(R, s1[3:6]), s1[6:13]))
+        return ca.vertcat(*parts)
+
+    def _folded(self, p):
+        """``p`` with the core rates replaced by the constant 0 when the
+        reduction holds (it requires them to be 0 in every case), so that
+        the core's attitude terms fold away."""
+        if not self.reduction.symmetric:
+            return p
+        p = ca.SX(p)
+        for i in range(3):
+            p[self.model.index[f"core.rates.{i}"]] = 0.0
+        return p
+
+    def _project(self, xf):
+        return xf[0:self.n_state]
+
+    def _mode(self, xe, t, p, seg: Segment):
+        mode = ca.DM(list(seg.mode))
+        if not seg.dynamic:
+            return mode
+        m = self.model
+        L = m.modes
+        delta = m.functions["deflection"](xe, t, p, mode)
+        mode = ca.SX(mode)
+        ns = len(m.springs)
+        for j in m.separating:
+            if not seg.mode[L.released(j)]:
+                continue
+            for k in range(ns):
+                mode[L.contact(j, k)] = ca.if_else(delta[(j - 1) * ns + k] > 0, 1.0, 0.0)
+        return mode
+
+    def _f(self, x, t, p, seg):
+        xe = self._embed(x)
+        return self._project(self.model.functions["rhs"](xe, t, p, self._mode(xe, t, p, seg)))
+
+    def _observe(self, x, t, p, seg):
+        """Clearance rows (criterion-major, then strap-on) and deflection rows."""
+        xe = self._embed(x)
+        mode = self._mode(xe, t, p, seg)
+        rows = []
+        for name in self.channels:
+            if name == MOMENT:
+                M = self.model.functions["disturbance"](xe, t, p, mode)[3:6]
+                rows += [-ca.norm_2(M)] * len(self._evaluated_strapons())
+                continue
+            c = self._criterion_functions[name](xe, t, p, mode)
+            c = c[0] if isinstance(c, (list, tuple)) else c
+            rows += [c[j - 1] for j in self._evaluated_strapons()]
+        d = []
+        if self.model.springs:
+            delta = self.model.functions["deflection"](xe, t, p, mode)
+            ns = len(self.model.springs)
+            d = [delta[(j - 1) * ns + k] for j, k in self._spring_rows()]
+        return ca.vertcat(*rows), (ca.vertcat(*d) if d else ca.SX.zeros(0, 1))
+
+    def _key(self, kind: str, seg: Segment, impulsive: bool) -> tuple:
+        return (kind, self.reduction.symmetric,
+                seg if kind != "jump" else (seg.release, seg.mode, impulsive),
+                self._samples if kind == "step" else 0)
+
+    def _function(self, kind: str, seg: Segment, impulsive: bool = True):
+        key = self._key(kind, seg, impulsive)
+        seg_samples = self._samples
+        if key in self._symbolic:
+            return self._symbolic[key]
+        nr = self.n_state
+        m = self.model
+        x = ca.SX.sym("x", nr)
+        t = ca.SX.sym("t")
+        p_in = ca.SX.sym("p", len(m.paths))
+        p = self._folded(p_in)
+        if kind == "rhs":
+            f = ca.Function("batch_rhs", [x, t, p_in], [self._f(x, t, p, seg)], {"cse": True})
+        elif kind == "observe":
+            c, d = self._observe(x, t, p, seg)
+            f = ca.Function("batch_observe", [x, t, p_in], [c, d], {"cse": True})
+        elif kind == "jump":
+            xf = self._embed(x)
+            mode = ca.DM(list(seg.mode))
+            for j in seg.release:
+                # a symmetric ring: releasing strap-on 1 releases its images too
+                js = (1,) if self.reduction.symmetric else (j,)
+                for jj in js:
+                    xf = m.functions[f"release_{jj}"](xf, t, p, mode, float(impulsive))
+            f = ca.Function("batch_jump", [x, t, p_in], [self._project(xf)], {"cse": True})
+        else:  # step
+            f0 = ca.SX.sym("f0", nr)
+            h = ca.SX.sym("h")
+            k1 = f0
+            k2 = self._f(x + h / 2 * k1, t + h / 2, p, seg)
+            k3 = self._f(x + h / 2 * k2, t + h / 2, p, seg)
+            k4 = self._f(x + h * k3, t + h, p, seg)
+            x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            f1 = self._f(x1, t + h, p, seg)
+            cs, ds = [], []
+            for i in range(seg_samples):
+                s = i / seg_samples
+                xs = x if i == 0 else _hermite(x, f0, x1, f1, h, s)
+                c, d = self._observe(xs, t + s * h, p, seg)
+                cs.append(c)
+                ds.append(d)
+            f = ca.Function("batch_step", [x, f0, t, h, p_in],
+                            [x1, f1, ca.horzcat(*cs), ca.horzcat(*ds)], {"cse": True})
+        self._symbolic[key] = f
+        return f
+
+    def _call(self, kind: str, seg: Segment, n: int, impulsive: bool = True):
+        """The function ``kind`` of segment ``seg`` over ``n`` cases: the
+        compiled single-case function looped over the cases in C on
+        ``threads`` cores (:class:`designer.native.driver.NativeMap`), or CasADi's
+        map of it without a compiler."""
+        key = self._key(kind, seg, impulsive) + (n,)
+        if key not in self._calls:
+            base = ("native",) + key[:-1]
+            if base not in self._calls:
+                self._calls[base] = native_library(self._function(kind, seg, impulsive))
+            f, library = self._calls[base]
+            if library is not None and _native_driver() is not None:
+                self._calls[key] = NativeMap(f, library, n, self.threads, self._pool())
+            else:
+                mapped = f.map(n, "thread", self.threads) if (n > 1 and self.threads > 1) else \
+                    (f.map(n) if n > 1 else f)
+                self._calls[key] = _Bound(mapped)
+        return self._calls[key]
+
+    def _pool(self):
+        """Threads that run the C loops (created once per evaluator)."""
+        if self.threads > 1 and getattr(self, "_threads_pool", None) is None:
+
+            self._threads_pool = ThreadPoolExecutor(self.threads, thread_name_prefix="batch")
+        return getattr(self, "_threads_pool", None)
+
+    # ------------------------------------------------------------------
+    # numbers
+
+    def _run_padded(self, key, P, bounds, h):
+        """:meth:`_run_chunk` on a chunk padded (with copies of its last case)
+        to one of a few sizes, so that few mapped functions are ever made."""
+        n = len(P)
+        size = next((s for s in _SIZES if s >= n and s <= self.chunk), self.chunk)
+        size = max(size, n)
+        if size > n:
+            pad = np.repeat(P[-1:], size - n, axis=0)
+            P = np.vstack([P, pad])
+            bounds = np.vstack([bounds, np.repeat(bounds[-1:], size - n, axis=0)])
+        t, C, seg, _, D = self._run_chunk(key, P, bounds, h)
+        return t[:n], C[:n], seg, None, D[:n]
+
+    def _run_chunk(self, key, P, bounds, h):
+        """Integrate one chunk of cases of one plan; sample times (n, K),
+        clearance samples (n, K, R), segment of each sample (K,),
+        deflection samples (n, K, D).
+
+        States and derivatives pass from one step to the next through
+        two pairs of buffers bound to the compiled step (no copies); the
+        samples are written in place into one array per segment."""
+        impulsive, segments = key
+        n = len(P)
+        M = self._samples
+        Pf = np.ascontiguousarray(P.ravel())
+        X = np.ascontiguousarray(np.tile(self._project(self.model.initial_state()), n))
+        X2 = np.empty_like(X)
+        F, F2 = np.empty_like(X), np.empty_like(X)
+        times, cs, ds, seg_of = [], [], [], []
+        R = D_rows = None
+        for s, seg in enumerate(segments):
+            t0 = np.ascontiguousarray(bounds[:, s])
+            length = bounds[:, s + 1] - t0
+            if seg.release:
+                self._call("jump", seg, n, impulsive)([X, t0, Pf], [X2])
+                X, X2 = X2, X
+            steps = np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine
+            hs = length / steps
+            self._call("rhs", seg, n)([X, t0, Pf], [F])
+            step = self._call("step", seg, n)
+            observe = self._call("observe", seg, n)
+            if R is None:
+                R, D_rows = observe.nnz_out(0) // n, observe.nnz_out(1) // n
+            K = int(steps.max())
+            C = np.empty((K, n, M, R))
+            D = np.empty((K, n, M, D_rows))
+            T = np.empty((K, n))
+            H = np.empty((K, n))
+            for k in range(K):
+                H[k] = np.where(k < steps, hs, 0.0)
+                T[k] = t0 + np.minimum(k, steps) * hs
+                step([X, F, T[k], H[k], Pf], [X2, F2, C[k], D[k]])
+                X, X2 = X2, X
+                F, F2 = F2, F
+            Ce = np.empty((n, 1, R))
+            De = np.empty((n, 1, D_rows))
+            observe([X, np.ascontiguousarray(t0 + length), Pf], [Ce, De])
+            frac = np.arange(M) / M
+            times.append((T.T[:, :, None] + H.T[:, :, None] * frac).reshape(n, K * M))
+            times.append((t0 + length)[:, None])
+            cs.append(C.transpose(1, 0, 2, 3).reshape(n, K * M, R))
+            cs.append(Ce)
+            ds.append(D.transpose(1, 0, 2, 3).reshape(n, K * M, D_rows))
+            ds.append(De)
+            seg_of += [s] * (K * M + 1)
+        return (np.concatenate(times, axis=1), np.concatenate(cs, axis=1), np.array(seg_of),
+                None, np.concatenate(ds, axis=1))
+
+    def _reduce(self, t, C, seg, _unused=None):
+        """Minimum, its time and the first time below the margin of every row."""
+        nS = len(self._evaluated_strapons())
+        out_min, out_time, out_first, out_final = {}, {}, {}, {}
+        for ci, name in enumerate(self.channels):
+            mins, tms, firsts = [], [], []
+            for r in range(ci * nS, (ci + 1) * nS):
+                cmin, tmin, first = refine_samples(t, C[:, :, r], seg, self.margin)
+                mins.append(cmin)
+                tms.append(tmin)
+                firsts.append(first)
+            out_min[name] = np.stack(mins, axis=1)
+            out_time[name] = np.stack(tms, axis=1)
+            out_first[name] = np.stack(firsts, axis=1)
+            out_final[name] = C[:, -1, ci * nS:(ci + 1) * nS]
+        return out_min, out_time, out_first, out_final
+
+# --------------------------------------------------------------------------
+# helpers
+
+
+def _released_at(sched, t: float, released: set) -> tuple:
+    """Strap-ons released at time ``t`` [s] and not before."""
+    return tuple(j for j, tr in sched.release.items() if j not in released and abs(tr - t) <= _MERGE)
+
+def samples_per_step(h: float) -> int:
+    """Clearance samples per step of maximum length ``h`` [s]."""
+    return max(MIN_SAMPLES, int(math.ceil(h / SAMPLE_SPACING - 1e-6)))
+
+def _hermite(x0, f0, x1, f1, h, s: float):
+    """Cubic Hermite interpolant of a step at ``s`` in [0, 1]."""
+    h00 = 2 * s ** 3 - 3 * s ** 2 + 1
+    h10 = s ** 3 - 2 * s ** 2 + s
+    h01 = -2 * s ** 3 + 3 * s ** 2
+    h11 = s ** 3 - s ** 2
+    return h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1
+
+def refine_samples(t: np.ndarray, c: np.ndarray, seg: np.ndarray, margin: float):
+    """Minimum over the window, its time and the first time below ``margin``.
+
+    Parameters
+    ----------
+    t, c : ndarray (n, K)
+        Sample times [s] and clearances [m] of n cases.
+    seg : ndarray (K,)
+        Segment of each sample; parabolas never join two segments.
+    margin : float
+        m.
+
+    Returns
+    -------
+    cmin, tmin, first : ndarray (n,)
+        ``first`` is NaN where the clearance never falls below the margin.
+    """
+    n, K = c.shape
+    cmin = c.min(axis=1)
+    i = np.argmin(c, axis=1)
+    tmin = t[np.arange(n), i]
+    first = np.full(n, np.nan)
+    if K < 3:
+        below = c < margin
+        r = np.nonzero(below.any(axis=1))[0]
+        first[r] = t[r, np.argmax(below[r], axis=1)]
+        return cmin, tmin, first
+    # sampled local minima inside a segment (ties: the first of a run)
+    inner = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])
+    cm = c[:, 1:-1]
+    local = (cm < c[:, :-2]) & (cm <= c[:, 2:]) & inner[None, :]
+    r, k = np.nonzero(local)
+    k = k + 1
+    a, b, ok = _parabola(t, c, r, k)
+    ok &= a > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = np.where(ok, -b / (2 * a), 0.0)
+        cv = np.where(ok, c[r, k] - b * b / (4 * a), c[r, k])
+    # the least refined value of each case (refined minima or any sample)
+    better = np.nonzero(cv < cmin[r])[0]
+    order = better[np.argsort(cv[better])[::-1]]  # assign the least last
+    cmin[r[order]] = cv[order]
+    tmin[r[order]] = t[r[order], k[order]] + uv[order]
+
+    # first time below the margin: a sample below it, or an earlier dip
+    below = c < margin
+    hit = below.any(axis=1)
+    kb = np.where(hit, np.argmax(below, axis=1), K)
+    dips = np.nonzero((cv < margin) & (c[r, k] >= margin) & (k < kb[r]))[0]
+    if len(dips):  # the earliest dip of each case wins over its first sample below
+        dd = dips[np.argsort(k[dips])[::-1]]
+        kb[r[dd]] = -1 - dd  # marks: dip index dd
+    rows = np.nonzero(kb != K)[0]
+    for rr in rows[kb[rows] < 0]:
+        d = -1 - kb[rr]
+        aa, bb, cc = a[d], b[d], c[r[d], k[d]] - margin
+        first[rr] = t[rr, k[d]] + (-bb - math.sqrt(max(bb * bb - 4 * aa * cc, 0.0))) / (2 * aa)
+    rows = rows[kb[rows] >= 0]
+    if len(rows):
+        kk = kb[rows]
+        km = np.maximum(kk - 1, 0)
+        tk, ck = t[rows, kk], c[rows, kk]
+        t0, c0 = t[rows, km], c[rows, km]
+        start = (kk == 0) | (seg[km] != seg[kk]) | (t0 >= tk)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            chord = tk + (t0 - tk) * (ck - margin) / (ck - c0)
+        a2, b2, ok2 = _parabola(t, c, rows, np.minimum(kk, K - 2))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = np.sqrt(np.maximum(b2 * b2 - 4 * a2 * (ck - margin), 0.0))
+            root = tk + (-b2 - disc) / (2 * a2)
+        good = ok2 & (kk <= K - 2) & (np.abs(a2) > 0) & (root >= t0) & (root <= tk)
+        first[rows] = np.where(start, tk, np.where(good, root, chord))
+    return cmin, tmin, first
+
+def _parabola(t, c, r, k):
+    """Coefficients of p(u) = c_k + b u + a u^2 (u = t - t_k) through
+    samples k-1, k, k+1 of rows r, and whether they are usable."""
+    u0 = t[r, k - 1] - t[r, k]
+    u2 = t[r, k + 1] - t[r, k]
+    ok = (u0 < 0) & (u2 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e0 = c[r, k - 1] - c[r, k]
+        e2 = c[r, k + 1] - c[r, k]
+        a = (e2 / u2 - e0 / u0) / (u2 - u0)
+        b = e2 / u2 - a * u2
+    return np.where(ok, a, 0.0), np.where(ok, b, 0.0), ok
+
+def _spread(n: int, k: int) -> np.ndarray:
+    """``k`` indices spread evenly over ``range(n)``."""
+    return np.unique(np.linspace(0, n - 1, min(n, k)).round().astype(int))
+
+def _matrix(result: BatchResult) -> np.ndarray:
+    return np.concatenate([result.min_clearance[c] for c in result.criteria]
+                          + [result.final_clearance[c] for c in result.criteria], axis=1)
+
+def _scatter(parts, n, ev) -> BatchResult:
+    strapons = tuple(ev.model.separating)
+    nS = len(strapons)
+    out = [{c: np.full((n, nS), np.nan) for c in ev.channels} for _ in range(4)]
+    for idx, values in parts:
+        for dst, src in zip(out, values):
+            for c in ev.channels:
+                # a symmetric ring: strap-on 1's values are every strap-on's
+                dst[c][idx] = src[c] if src[c].shape[1] == nS else np.repeat(src[c], nS, axis=1)
+    mins, tms, firsts, finals = out
+    moment = None
+    if ev.core_moment:
+        moment = -mins.pop(MOMENT)[:, 0] if MOMENT in mins else np.zeros(n)
+        for d in (tms, firsts, finals):
+            d.pop(MOMENT, None)
+    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment)
+
+def _root(t, d, i) -> float:
+    """Zero of the samples ``d(t)`` between ``t[i]`` and ``t[i+1]``: of the
+    parabola through them and a third neighbour when one is at a distinct
+    time, else of the chord."""
+    chord = float(t[i] + (t[i + 1] - t[i]) * d[i] / (d[i] - d[i + 1]))
+    for j in (i - 1, i + 2):
+        if 0 <= j < len(t) and j != i and j != i + 1:
+            idx = sorted({i, i + 1, j})
+            ts, ds = t[idx], d[idx]
+            if np.all(np.diff(ts) > 0):
+                c2, c1, c0 = np.polyfit(ts - t[i], ds, 2)
+                roots = np.roots([c2, c1, c0]) if abs(c2) > 0 else np.array([-c0 / c1])
+                roots = roots[np.isreal(roots)].real + t[i]
+                roots = roots[(roots >= t[i]) & (roots <= t[i + 1])]
+                if len(roots):
+                    return float(roots[np.argmin(np.abs(roots - chord))])
+    return chord
+
+def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done: np.ndarray,
+           n: int) -> BatchResult:
+    """Copy the finished cases (``done``) of ``result``, which holds cases
+    ``rows`` of a batch of ``n``, into ``out`` (made on the first call)."""
+    names = ("min_clearance", "min_time", "first_below", "final_clearance")
+    if out is None:
+        out = BatchResult(result.criteria, result.strapons,
+                          *[{c: np.full((n,) + v.shape[1:], np.nan) for c, v in getattr(result, k).items()}
+                            for k in names[:3]], result.margin,
+                          {c: np.full((n,) + v.shape[1:], np.nan)
+                           for c, v in result.final_clearance.items()},
+                          None if result.core_moment_peak is None else np.full(n, np.nan))
+    if result.core_moment_peak is not None:
+        out.core_moment_peak[rows[done]] = result.core_moment_peak[done]
+    for k in names:
+        for c, v in getattr(result, k).items():
+            getattr(out, k)[c][rows[done]] = v[done]
+    return out
+
+def _events_converged(a, b) -> bool:
+    for ea, eb in zip(a, b):
+        if len(ea) != len(eb):
+            return False
+        for x, y in zip(ea, eb):
+            if x[1:] != y[1:] or abs(x[0] - y[0]) > EVENT_TIME_TOL:
+                return False
+    return True
+
+class _Bound:
+    """A compiled function called through buffers bound to numpy arrays:
+    arguments and results are passed as arrays (contiguous float64 of the
+    exact sizes), nothing is copied."""
+
+    def __init__(self, f: ca.Function):
+        self.function = f
+        self._buf, self._eval = f.buffer()
+        self._keep = None
+
+    def nnz_out(self, i: int) -> int:
+        return self.function.nnz_out(i)
+
+    def __call__(self, args, results) -> None:
+        for i, a in enumerate(args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(results):
+            self._buf.set_res(i, memoryview(r.reshape(-1)))
+        self._keep = (args, results)
+        self._eval()

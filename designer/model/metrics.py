@@ -1,0 +1,51 @@
+"""What a mechanism costs, per strap-on, written once for numbers and
+CasADi symbols alike: the design objectives and the comparison's figures
+(docs/conventions.md for units)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import casadi as ca
+
+if TYPE_CHECKING:
+    from designer.model.dynamics import SeparationModel
+
+
+def strapon_spring_energy(model: SeparationModel, p):
+    """Energy stored in one strap-on's springs at release [J], ∫_0^ρ P dδ.
+
+    ``p`` is the parameter vector, numbers or CasADi symbols."""
+    out = 0
+    for k, spring in enumerate(model.springs):
+        base = f"mechanism.springs.{k}"
+        rho = p[model.index[f"{base}.compression"]]
+        if spring.law == "linear":
+            out = out + 0.5 * p[model.index[f"{base}.stiffness"]] * rho**2
+        elif spring.law == "polynomial":
+            n = len(spring.force_polynomial)
+            out = out + sum(p[model.index[f"{base}.force_polynomial.{i}"]] * rho ** (i + 1) / (i + 1)
+                            for i in range(n))
+        else:
+            n = len(spring.force_table.deflection)
+            d = [p[model.index[f"{base}.force_table.deflection.{i}"]] for i in range(n)]
+            f = [p[model.index[f"{base}.force_table.force.{i}"]] for i in range(n)]
+            # trapezoids of the table clipped to [0, ρ] (held end values beyond)
+            e = f[0] * ca.fmin(ca.fmax(rho, 0), d[0])
+            for i in range(n - 1):
+                a = ca.fmin(ca.fmax(rho, d[i]), d[i + 1])
+                fa = f[i] + (f[i + 1] - f[i]) * (a - d[i]) / (d[i + 1] - d[i])
+                e = e + 0.5 * (f[i] + fa) * (a - d[i])
+            e = e + f[-1] * ca.fmax(rho - d[-1], 0)
+            out = out + e
+    return out
+
+
+def strapon_impulse(model: SeparationModel, p):
+    """Side-thruster impulse of one strap-on [N s], Σ T_k (cut-off - ignition).
+
+    ``p`` is the parameter vector, numbers or CasADi symbols."""
+    return sum(p[model.index[f"mechanism.thrusters.{k}.thrust"]]
+               * (p[model.index[f"mechanism.thrusters.{k}.burn.1"]]
+                  - p[model.index[f"mechanism.thrusters.{k}.burn.0"]])
+               for k in range(len(model.thrusters)))

@@ -1,0 +1,199 @@
+"""Rules of a problem file that span several keys (the second validation
+pass, after the per-key types of pydantic)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NoReturn
+
+import numpy as np
+
+from designer.errors import ProblemError
+from designer.problem import dispersions, envelope, scenarios
+from designer.problem.paths import numeric_leaves, problem_data
+from designer.problem.schema import Problem
+from designer.problem.suggest import not_a_key
+from designer.problem.vehicle import MECHANISM_KEYS, PER_STRAPON_DEFAULTS, Spring, Strapons
+
+Fail = Callable[[str, str], NoReturn]
+
+
+def check_semantics(p: Problem, raw: dict) -> None:
+    """Rules that span several keys; raise :class:`ProblemError` on the first.
+
+    Parameters
+    ----------
+    p : Problem
+        The problem, valid key by key.
+    raw : dict
+        The dictionary it was read from (to tell keys given from defaults).
+    """
+
+    def fail(path: str, message: str) -> NoReturn:
+        raise ProblemError(path, message, p.source)
+
+    _check_window(p, fail)
+    _check_bodies(p, fail)
+    _check_attitude_table(p, fail)
+    _check_ring(p, fail)
+    _check_mechanism(p, raw.get("mechanism", {}), fail)
+    scenarios.check(p, fail)
+    envelope.check(p, fail)
+    dispersions.parse(p, fail)
+    if p.design is not None:
+        _check_design(p, fail)
+    _check_tips(p, fail)
+
+
+def _check_window(p: Problem, fail: Fail) -> None:
+    if p.problem.output_step > p.problem.duration:
+        fail("problem.output_step",
+             f"must not exceed problem.duration ({p.problem.output_step} > {p.problem.duration})")
+
+
+def _check_bodies(p: Problem, fail: Fail) -> None:
+    for section, inertia in (("core", p.core.inertia), ("strapons", p.strapons.inertia)):
+        for i in range(3):
+            a, b, c = inertia[i], inertia[(i + 1) % 3], inertia[(i + 2) % 3]
+            if a > b + c:
+                fail(f"{section}.inertia[{i}]",
+                     f"principal inertias violate the triangle inequality "
+                     f"({a:g} > {b:g} + {c:g}): no rigid body has them")
+
+
+def _check_attitude_table(p: Problem, fail: Fail) -> None:
+    table = p.core.attitude_table
+    if table is None:
+        return
+    if any(r != 0.0 for r in p.core.rates):
+        fail("core.rates", "give either core.rates or core.attitude_table, not both")
+    if len(table.time) != len(table.angles_deg):
+        fail("core.attitude_table.angles_deg",
+             f"has {len(table.angles_deg)} rows but time has {len(table.time)}")
+    if table.time[0] != 0.0:
+        fail("core.attitude_table.time[0]", "must be 0 (the table starts at separation)")
+    if any(a != 0.0 for a in table.angles_deg[0]):
+        fail("core.attitude_table.angles_deg[0]",
+             "must be [0, 0, 0]: the core body frame coincides with C at t = 0")
+    for k in range(1, len(table.time)):
+        if not table.time[k] > table.time[k - 1]:
+            fail(f"core.attitude_table.time[{k}]", "times must increase")
+
+
+def _check_ring(p: Problem, fail: Fail) -> None:
+    s = p.strapons
+    if s.radius < (p.core.diameter + s.diameter) / 2:
+        fail("strapons.radius",
+             f"strap-on overlaps the core at t = 0: radius {s.radius:g} m < (D + d)/2 = "
+             f"{(p.core.diameter + s.diameter) / 2:g} m")
+    if s.count >= 2:
+        spacing = 2 * s.radius * math.sin(math.pi / s.count)
+        if spacing < s.diameter:
+            fail("strapons.count",
+                 f"{s.count} strap-ons of diameter {s.diameter:g} m on radius {s.radius:g} m "
+                 f"overlap each other at t = 0 (centre spacing {spacing:.4g} m)")
+    for key in PER_STRAPON_DEFAULTS:
+        values = getattr(s, key)
+        if values is not None and len(values) != s.count:
+            fail(f"strapons.{key}", f"needs one value per strap-on ({s.count}), got {len(values)}")
+    if s.separating != "all":
+        if not s.separating:
+            fail("strapons.separating", "names no strap-on; use \"all\" or numbers 1..count")
+        for i, n in enumerate(s.separating):
+            if not 1 <= n <= s.count:
+                fail(f"strapons.separating[{i}]",
+                     f"strap-on {n} does not exist (numbers run 1..{s.count})")
+        if len(set(s.separating)) != len(s.separating):
+            fail("strapons.separating", "names a strap-on twice")
+
+
+def _check_mechanism(p: Problem, raw_mech: dict, fail: Fail) -> None:
+    m = p.mechanism
+    allowed = MECHANISM_KEYS[m.type]
+    for key in raw_mech:
+        if key not in allowed:
+            fail(f"mechanism.{key}",
+                 f"does not fit mechanism type '{m.type}' (its keys: {', '.join(sorted(allowed))})")
+    if m.type == "springs" and not m.springs:
+        fail("mechanism.springs", "mechanism type 'springs' needs at least one [[mechanism.springs]]")
+    if m.type == "thrusters" and not m.thrusters:
+        fail("mechanism.thrusters",
+             "mechanism type 'thrusters' needs at least one [[mechanism.thrusters]]")
+    for i, sp in enumerate(m.springs):
+        _check_spring(p, sp, f"mechanism.springs[{i}]", fail)
+    for i, th in enumerate(m.thrusters):
+        if th.burn[1] <= th.burn[0]:
+            fail(f"mechanism.thrusters[{i}].burn",
+                 f"cut-off {th.burn[1]:g} s must come after ignition {th.burn[0]:g} s")
+
+
+def _check_spring(p: Problem, sp: Spring, base: str, fail: Fail) -> None:
+    laws = [k for k in ("stiffness", "force_polynomial", "force_table")
+            if getattr(sp, k) is not None]
+    if len(laws) != 1:
+        fail(base, "give exactly one of stiffness, force_polynomial, force_table"
+             + (f" (got {', '.join(laws)})" if laws else ""))
+    if sp.compression < 0:
+        fail(f"{base}.compression", f"must be >= 0 (got {sp.compression:g})")
+    if spring_initial_length(p.strapons, sp) < 1e-9:
+        fail(base, "core_point and strapon_point coincide at t = 0 (Q = 0): "
+             "the spring has no line of action")
+    t = sp.force_table
+    if t is not None:
+        if len(t.deflection) != len(t.force):
+            fail(f"{base}.force_table.force",
+                 f"has {len(t.force)} values but deflection has {len(t.deflection)}")
+        for k in range(1, len(t.deflection)):
+            if not t.deflection[k] > t.deflection[k - 1]:
+                fail(f"{base}.force_table.deflection[{k}]", "deflections must increase")
+        if t.deflection[0] < 0:
+            fail(f"{base}.force_table.deflection[0]", "must be >= 0")
+
+
+def spring_initial_length(strapons: Strapons, spring: Spring) -> float:
+    """Distance Q [m] between a spring's attachment points at t = 0.
+
+    At t = 0 both bodies' frames coincide with C, and the strap-on's centre
+    of mass and the core point e_p both turn with the azimuth φ about X_C1
+    (docs/conventions.md), so the length is that of the strap-on at φ = 0:
+    ``|(h, r, 0) + f_p - e_p|``, identical on every strap-on of the ring.
+    """
+    offset = (np.array([strapons.height, strapons.radius, 0.0]) + np.asarray(spring.strapon_point)
+              - np.asarray(spring.core_point))
+    return float(np.linalg.norm(offset))
+
+
+def _check_tips(p: Problem, fail: Fail) -> None:
+    names = [t.name for t in p.clearance.tips]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            fail(f"clearance.tips[{i}].name", f"tip pair name '{n}' is used twice")
+    if "tips" in p.clearance.criteria and not names:
+        fail("clearance.tips", "criterion 'tips' needs at least one [[clearance.tips]] pair")
+
+
+def _check_design(p: Problem, fail: Fail) -> None:
+    """Design variables must be numeric keys of the problem, inside bounds."""
+    assert p.design is not None
+    design = p.design
+    leaves = numeric_leaves(problem_data(p))
+    seen = set()
+    for i, v in enumerate(design.variables):
+        base = f"design.variables[{i}]"
+        for path in v.paths:
+            if path not in leaves:
+                fail(f"{base}.path", not_a_key(path, leaves))
+            if path in seen:
+                fail(f"{base}.path", f"'{path}' is set by two design variables")
+            seen.add(path)
+        if p.scenarios is not None and set(v.paths) & set(p.scenarios.values):
+            fail(f"{base}.path", "a design variable cannot also be a scenario key")
+        if not v.lower < v.upper:
+            fail(f"{base}.upper", f"must exceed lower ({v.upper:g} <= {v.lower:g})")
+        start = leaves[v.name] if v.initial is None else v.initial
+        if not v.lower <= start <= v.upper:
+            fail(f"{base}.initial" if v.initial is not None else f"{base}.lower",
+                 f"the starting value {start:g} lies outside [{v.lower:g}, {v.upper:g}]")
+    if "tips" in design.criteria and not p.clearance.tips:
+        fail("design.criteria", "criterion 'tips' needs [[clearance.tips]] pairs")

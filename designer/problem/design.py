@@ -1,0 +1,69 @@
+"""The ``[design]`` section of a problem file (see docs/design.md)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from designer.problem.types import Criterion, Real, StrictModel, zone_only
+
+OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
+              "max_min_clearance")
+
+
+class DesignVariable(StrictModel):
+    """``[[design.variables]]``: a numeric key path the optimiser chooses,
+    or several that take the same value (e.g. a spring's two attachment
+    points moved together along the axis)."""
+
+    path: Annotated[str, Field(min_length=1)] | Annotated[list[str], Field(min_length=1)]
+    lower: Real
+    upper: Real
+    initial: Real | None = None
+    scale: Annotated[Real, Field(gt=0)] | None = None
+
+    @property
+    def paths(self) -> list[str]:
+        """Every key path this variable sets."""
+        return [self.path] if isinstance(self.path, str) else list(self.path)
+
+    @property
+    def name(self) -> str:
+        """The variable's name in reports: its first path."""
+        return self.paths[0]
+
+
+class DesignConstraints(StrictModel):
+    """``[design.constraints]``: optional constraints beyond clearance."""
+
+    final_radial_gap: Real | None = None   # m, surface gap to the core at the window's end
+    max_final_rate: Annotated[Real, Field(gt=0)] | None = None  # rad/s, each body rate at the end
+    max_core_moment: Annotated[Real, Field(gt=0)] | None = None  # N m, mechanism moment on the core
+    min_excursion_deg: Annotated[Real, Field(gt=0, lt=90)] | None = None  # deg, core's permissible excursion
+
+
+class Transcription(StrictModel):
+    """``[design.transcription]``: the collocation scheme."""
+
+    scheme: Literal["legendre", "radau"] = "legendre"
+    degree: Annotated[int, Field(strict=True, ge=1, le=9)] = 3
+    intervals: Annotated[int, Field(strict=True, ge=2)] = 30
+    max_refinements: Annotated[int, Field(strict=True, ge=0)] = 2
+    # IPOPT's Hessian of the Lagrangian: exact (built symbolically, the larger
+    # part of a big NLP's time) or limited-memory quasi-Newton (docs/design.md)
+    hessian: Literal["exact", "limited-memory"] = "exact"
+
+
+class Design(StrictModel):
+    """``[design]``: objective, variables, constraints, transcription."""
+
+    objective: Literal["core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
+                       "max_min_clearance"]
+    objective_scenario: Literal["worst", "nominal"] = "worst"
+    start: Literal["convex", "simulation"] = "convex"  # designer.design.convex_start
+    criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
+    margin: Annotated[Real, Field(ge=0)] | None = None
+    variables: list[DesignVariable] = Field(min_length=1)
+    constraints: DesignConstraints = DesignConstraints()
+    transcription: Transcription = Transcription()

@@ -1,0 +1,144 @@
+"""Reading a problem: TOML text or a dictionary to a validated :class:`Problem`,
+with the first error reported by key path."""
+
+from __future__ import annotations
+
+import tomllib
+import typing
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from designer.errors import ProblemError
+from designer.problem.checks import check_semantics
+from designer.problem.schema import Problem
+from designer.problem.suggest import did_you_mean
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a problem file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A TOML file following docs/conventions.md §4.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    ProblemError
+        The file is unreadable, not TOML, or violates the schema; the
+        message names the file and the key path.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemError("", f"cannot read the file ({exc.strerror})", str(path)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError("", f"not valid TOML: {exc}", str(path)) from None
+    return problem_from_dict(data, source=str(path))
+
+
+def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
+    """Validate a problem given as a (TOML-like) dictionary.
+
+    See :func:`load_problem`.
+    """
+    if not isinstance(data, dict):
+        raise ProblemError("", "a problem must be a table", source)
+    try:
+        problem = Problem.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, data, source) from None
+    problem._source = source
+    check_semantics(problem, data)
+    return problem
+
+
+def format_path(loc: tuple) -> str:
+    """``('strapons', 'inertia', 1)`` -> ``strapons.inertia[1]``."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _clean_loc(loc: tuple, data: Any, keep_last: bool) -> tuple:
+    """The part of a pydantic location that names real keys and indices of
+    ``data`` (pydantic adds union-branch and validator tags to locations)."""
+    out: list[str | int] = []
+    node = data
+    for n, part in enumerate(loc):
+        if isinstance(node, dict) and isinstance(part, str) and part in node:
+            out.append(part)
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            out.append(part)
+            node = node[part]
+        elif keep_last and n == len(loc) - 1:
+            out.append(part)
+    return tuple(out)
+
+
+def _model_at(loc: tuple) -> type[BaseModel] | None:
+    """The pydantic model class whose fields live at ``loc`` (for suggestions)."""
+    model: Any = Problem
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        ann = field.annotation
+        candidates = [ann, *typing.get_args(ann)]
+        nxt = None
+        for c in candidates:
+            for cc in [c, *typing.get_args(c)]:
+                if isinstance(cc, type) and issubclass(cc, BaseModel):
+                    nxt = cc
+        if nxt is None:
+            return None
+        model = nxt
+    return model
+
+
+def _first_error(exc: ValidationError, data: dict, source: str) -> ProblemError:
+    errors = exc.errors()
+    # Report unknown keys and missing keys before type errors they may cause.
+    order = {"extra_forbidden": 0, "missing": 1}
+    errors.sort(key=lambda e: order.get(e["type"], 2))
+    err = errors[0]
+    kind = err["type"]
+    loc = _clean_loc(err["loc"], data, keep_last=kind == "missing")
+    path = format_path(loc)
+    if kind == "extra_forbidden":
+        parent = _model_at(loc[:-1])
+        message = f"unknown key '{loc[-1]}'"
+        if parent is not None:
+            fields = list(parent.model_fields)
+            hint = did_you_mean(str(loc[-1]), fields, cutoff=0.6)
+            message += hint or f"; expected one of: {', '.join(fields)}"
+    elif kind == "missing":
+        message = "missing required key"
+    elif kind == "finite_number":
+        message = f"must be a finite number (got {err.get('input')!r})"
+    else:
+        message = err["msg"]
+        if "input" in err and not isinstance(err["input"], dict):
+            message += f" (got {err['input']!r})"
+        if err.get("ctx", {}).get("error") is not None and kind == "value_error":
+            message = str(err["ctx"]["error"])
+    more = len(errors) - 1
+    if more:
+        message += f" [and {more} more problem{'s' if more > 1 else ''} in the file]"
+    return ProblemError(path, message, source)

@@ -1,0 +1,191 @@
+"""The physical sections of a problem file: ``[problem]``, ``[core]``,
+``[strapons]``, ``[mechanism]`` and ``[clearance]`` (docs/problem-files.md,
+frames and units in docs/conventions.md)."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from designer.problem.types import (
+    Criterion,
+    LengthOrInf,
+    NonNegative,
+    Positive,
+    PositiveVec3,
+    Real,
+    StrictModel,
+    Vec3,
+    zone_only,
+)
+
+# --------------------------------------------------------------------------
+# Sections
+
+
+class ProblemSection(StrictModel):
+    """``[problem]``: name and time window."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9._-]+$", min_length=1)]
+    duration: Positive
+    output_step: Positive
+    description: str = ""
+
+
+class AttitudeTable(StrictModel):
+    """``[core.attitude_table]``: prescribed core attitude, linear in time.
+
+    ``angles_deg[k]`` are the 3-2-1 angles (θ1, θ2, θ3) of the core body
+    frame relative to C at ``time[k]``; the first row is at t = 0 with zero
+    angles (B_0 coincides with C at t = 0).
+    """
+
+    time: list[NonNegative] = Field(min_length=2)
+    angles_deg: list[Vec3] = Field(min_length=2)
+
+
+class Core(StrictModel):
+    """``[core]``: the core with everything that stays on it (body 0)."""
+
+    mass: Positive
+    inertia: PositiveVec3
+    diameter: Positive
+    forward_length: LengthOrInf = math.inf
+    aft_length: LengthOrInf = math.inf
+    thrust: Real = 0.0
+    rates: Vec3 = [0.0, 0.0, 0.0]
+    attitude_table: AttitudeTable | None = None
+
+
+class StraponThrust(StrictModel):
+    """``[strapons.thrust]``: constant residual (tail-off) thrust."""
+
+    magnitude: NonNegative = 0.0
+    point: Vec3 = [0.0, 0.0, 0.0]
+    cant_deg: Real = 0.0
+    cant_azimuth_deg: Real = 0.0
+
+
+PER_STRAPON_DEFAULTS = {
+    "release_delay": 0.0,           # s, added to release_time
+    "spring_force_factor": 1.0,     # multiplies the strap-on's spring forces
+    "thrust_factor": 1.0,           # multiplies its residual thrust magnitude
+    "cant_error_deg": 0.0,          # deg, added to its residual thrust's cant
+    "cant_azimuth_error_deg": 0.0,  # deg, added to its residual thrust's cant azimuth
+}
+"""The per-strap-on lists of ``[strapons]`` (one entry per strap-on) and their
+defaults: the ways one strap-on may differ from the others (scenarios,
+dispersions)."""
+
+
+class Strapons(StrictModel):
+    """``[strapons]``: a ring of identical strap-ons (bodies 1..N)."""
+
+    count: Annotated[int, Field(strict=True, ge=1)]
+    radius: Positive
+    height: Real = 0.0
+    azimuth_deg: Real = 0.0
+    separating: Literal["all"] | list[Annotated[int, Field(strict=True)]] = "all"
+    release_time: NonNegative = 0.0
+    mass: Positive
+    inertia: PositiveVec3
+    diameter: Positive
+    forward_length: Positive
+    aft_length: Positive
+    thrust: StraponThrust = StraponThrust()
+    release_delay: list[NonNegative] | None = None
+    spring_force_factor: list[Positive] | None = None
+    thrust_factor: list[NonNegative] | None = None
+    cant_error_deg: list[Real] | None = None
+    cant_azimuth_error_deg: list[Real] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _per_strapon_defaults(cls, data: Any) -> Any:
+        # per strap-on lists exist in every problem, so that a scenario or a
+        # dispersion can name one strap-on's entry (strapons.release_delay.2)
+        if isinstance(data, dict) and isinstance(data.get("count"), int) and data["count"] >= 1:
+            data = dict(data)
+            for key, default in PER_STRAPON_DEFAULTS.items():
+                data.setdefault(key, [default] * data["count"])
+        return data
+
+
+class ForceTable(StrictModel):
+    """Tabulated spring force P(δ): linear between points, held at the ends."""
+
+    deflection: list[Real] = Field(min_length=2)
+    force: list[NonNegative] = Field(min_length=2)
+
+
+class Spring(StrictModel):
+    """``[[mechanism.springs]]``: one spring, repeated on every strap-on."""
+
+    core_point: Vec3
+    strapon_point: Vec3
+    compression: Real
+    stiffness: NonNegative | None = None
+    force_polynomial: list[Real] | None = Field(default=None, min_length=1)
+    force_table: ForceTable | None = None
+
+    @property
+    def law(self) -> str:
+        """Which force law is given: ``linear``, ``polynomial`` or ``table``."""
+        if self.stiffness is not None:
+            return "linear"
+        if self.force_polynomial is not None:
+            return "polynomial"
+        return "table"
+
+
+class Thruster(StrictModel):
+    """``[[mechanism.thrusters]]``: one side thruster, on every strap-on."""
+
+    point: Vec3
+    thrust: NonNegative
+    cant_deg: Real = 90.0
+    cant_azimuth_deg: Real = 0.0
+    burn: tuple[NonNegative, NonNegative]
+
+
+class Mechanism(StrictModel):
+    """``[mechanism]``: black box, springs or side thrusters."""
+
+    type: Literal["black_box", "springs", "thrusters"]
+    duration: NonNegative = 0.0
+    delta_velocity: Vec3 = [0.0, 0.0, 0.0]
+    delta_rate: Vec3 = [0.0, 0.0, 0.0]
+    delta_angle_deg: Vec3 = [0.0, 0.0, 0.0]
+    delta_position: Vec3 = [0.0, 0.0, 0.0]
+    springs: list[Spring] = Field(default_factory=list)
+    thrusters: list[Thruster] = Field(default_factory=list)
+
+
+CRITERIA = ("zone", "tips", "projection", "distance")
+
+
+class TipPair(StrictModel):
+    """``[[clearance.tips]]``: a critical strap-on point and its core counterpart."""
+
+    name: Annotated[str, Field(min_length=1)]
+    strapon_point: Vec3
+    core_point: Vec3
+
+
+class Clearance(StrictModel):
+    """``[clearance]``: which criteria decide the outcome, and the margin."""
+
+    criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
+    margin: NonNegative = 0.0
+    tips: list[TipPair] = Field(default_factory=list)
+
+
+MECHANISM_KEYS = {
+    "black_box": {"type", "duration", "delta_velocity", "delta_rate",
+                  "delta_angle_deg", "delta_position"},
+    "springs": {"type", "springs"},
+    "thrusters": {"type", "thrusters"},
+}
+"""The keys that belong to each mechanism type (the others are refused)."""

@@ -1,0 +1,1 @@
+"""``designer report``: one self-contained HTML page of a results folder."""

@@ -1,0 +1,545 @@
+"""Forward simulation of the hybrid separation model with located events.
+
+The window is cut at every *time event* (releases, thruster ignition and
+cut-off, the end of a finite black box, attitude-table nodes); each piece
+is integrated by adaptive DOP853 steps of the compiled model
+(:func:`designer.simulation.dop853.dop853_step`, one specialised step per mode).
+*State events* (a spring leaving or regaining contact: δ crossing 0) are
+located by Brent's method on the step's dense output, and the integration
+restarts there in the new mode: no switch is ever smeared over a step.
+Output samples come from the dense output, not from step boundaries.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from designer import criteria as clearance
+from designer.errors import SolverError
+from designer.model.dynamics import SeparationModel
+from designer.native.compile import FastCall, native_library
+from designer.native.driver import SegmentDriver, _library, dense_states
+from designer.problem.paths import numeric_leaves, problem_data
+from designer.simulation.dop853 import (
+    MAX_FACTOR,
+    MIN_FACTOR,
+    SAFETY,
+    dense_output,
+    dense_weights,
+    dop853_step,
+)
+
+RTOL = 1e-10  # relative and absolute (SI units) local error tolerance
+EVENT_TIME_TOL = 1e-12  # s, event location accuracy
+FEW_TIMES = 32
+"""Up to this many times, :meth:`Trajectory.evaluate` calls the function
+time by time through its buffers (cheaper than building a mapped call)."""
+_MERGE = 1e-12  # s, grid times closer than this are one
+
+
+@dataclass
+class CompiledModel:
+    """A model with its numeric functions, shared by every problem of the
+    same structure (see :func:`compiled_model`)."""
+
+    model: SeparationModel
+    functions: dict
+    _steps: dict = field(default_factory=dict)
+    _maps: dict = field(default_factory=dict)
+
+    def step(self, mode: np.ndarray) -> FastCall:
+        """The DOP853 step specialised to ``mode``, compiled (once per mode)."""
+        return self._step(mode)[0]
+
+    def driver(self, mode: np.ndarray):
+        """The C loop over that step (:class:`designer.native.driver.SegmentDriver`),
+        or None without a compiler."""
+        return self._step(mode)[1]
+
+    def _step(self, mode: np.ndarray) -> tuple:
+        key = mode.astype(np.int8).tobytes()
+        if key not in self._steps:
+
+            springs = bool(self.model.springs)
+            symbolic = dop853_step(self.functions["rhs"], mode,
+                                   observe=self.functions["deflection"] if springs else None)
+            step, lib = native_library(symbolic)
+            driver = None
+            if lib is not None and _library() is not None:
+                ng = self.functions["deflection"].size1_out(0) if springs else 0
+                driver = SegmentDriver(step, lib, self.model.nx, ng)
+            self._steps[key] = (FastCall(step), driver)
+        return self._steps[key]
+
+    def fast(self, name: str) -> FastCall:
+        """Buffered caller of model function ``name`` (cached)."""
+        key = ("fast", name)
+        if key not in self._maps:
+            self._maps[key] = FastCall(self.functions[name])
+        return self._maps[key]
+
+    def fast_mapped(self, name: str, n: int) -> FastCall:
+        """Buffered caller of function ``name`` mapped over ``n`` columns (cached)."""
+        key = ("fast-map", name, n)
+        if key not in self._maps:
+            self._maps[key] = FastCall(self.mapped(name, n))
+        return self._maps[key]
+
+    def mapped(self, name: str, n: int) -> ca.Function:
+        """Function ``name`` mapped over ``n`` columns (cached)."""
+        key = (name, n)
+        if key not in self._maps:
+            self._maps[key] = self.functions[name].map(n) if n > 1 else self.functions[name]
+        return self._maps[key]
+
+def _structure_key(problem, model_paths) -> tuple:
+    m = problem.mechanism
+    laws = tuple(s.law for s in m.springs) if m.type == "springs" else ()
+    return (tuple(model_paths), problem.separating, m.type, laws,
+            tuple(problem.clearance.criteria))
+
+_CACHE: dict[tuple, CompiledModel] = {}
+
+
+def compiled_model(problem) -> CompiledModel:
+    """The compiled model for ``problem``'s structure (built once, cached)."""
+
+    key = _structure_key(problem, numeric_leaves(problem_data(problem)))
+    if key not in _CACHE:
+
+        model = SeparationModel(problem)
+        functions = dict(model.functions)
+        for name in problem.clearance.criteria:
+            module = clearance.criterion(name)
+            if hasattr(module, "build"):
+                functions[f"clearance_{name}"] = module.build(model)
+        _CACHE[key] = CompiledModel(model, functions)
+    cm = _CACHE[key]
+    if cm.model.problem is not problem:
+        # Same structure, other numbers: the functions take p as input.
+        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm._steps, cm._maps)
+    return cm
+
+def _rebind(model: SeparationModel, problem) -> SeparationModel:
+
+    clone = object.__new__(SeparationModel)
+    clone.__dict__.update(model.__dict__)
+    clone.problem = problem
+    clone.p_nominal = np.array(list(numeric_leaves(problem_data(problem)).values()), dtype=float)
+    return clone
+
+# --------------------------------------------------------------------------
+# Schedule
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Known switching times of one simulation, from the parameter values."""
+
+    end: float
+    samples: np.ndarray
+    release: dict  # strap-on number -> release time [s]
+    burns: list  # (j, k, start, stop) [s]
+    black_box: dict  # j -> (start, stop) [s] of a finite black box
+    table_times: list  # core attitude table times [s]
+    impulsive: bool
+
+    def breakpoints(self) -> list[float]:
+        pts = list(self.release.values())
+        for _, _, a, b in self.burns:
+            pts += [a, b]
+        for a, b in self.black_box.values():
+            pts += [a, b]
+        pts += self.table_times
+        return [t for t in pts if 0 <= t <= self.end]
+
+def event_time(model: SeparationModel, p, event):
+    """Time [s] of a time event ``(kind, j, k)`` as an expression of the
+    parameter vector ``p`` (numbers or CasADi symbols: one formula serves
+    the simulator's schedule and the optimiser's phase boundaries).
+
+    Kinds: ``release`` (of strap-on j: the ring's release time plus its
+    own delay), ``ignition`` and ``cutoff`` (of thruster k on strap-on j),
+    ``black_box_end`` (strap-on j), ``table`` (node k of the core's
+    attitude table).
+    """
+    first, *rest = _event_terms(model, event)
+    out = p[first]
+    for i in rest:
+        out = out + p[i]
+    return out
+
+def _event_terms(model: SeparationModel, event) -> tuple:
+    """Every event time is a sum of parameters: their indices, in the order
+    they are added (cached on the model; the simulator asks for them on
+    every run)."""
+    cache = model.__dict__.setdefault("_event_terms", {})
+    if event not in cache:
+        kind, j, k = event
+        index = model.index
+        release = ()
+        if j is not None:
+            release = (index["strapons.release_time"], index[f"strapons.release_delay.{j - 1}"])
+        if kind == "release":
+            terms = release
+        elif kind == "ignition":
+            terms = release + (index[f"mechanism.thrusters.{k}.burn.0"],)
+        elif kind == "cutoff":
+            terms = release + (index[f"mechanism.thrusters.{k}.burn.1"],)
+        elif kind == "black_box_end":
+            terms = release + (index["mechanism.duration"],)
+        elif kind == "table":
+            terms = (index[f"core.attitude_table.time.{k}"],)
+        else:
+            raise ValueError(f"unknown time event {kind!r}")
+        cache[event] = terms
+    return cache[event]
+
+def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
+    """The time events of a run with parameter vector ``p``."""
+    values = p.tolist()  # Python floats: the same sums, without numpy's scalar overhead
+    v = lambda path: values[model.index[path]]  # noqa: E731
+    at = lambda *event: float(event_time(model, values, event))  # noqa: E731
+    release = {j: at("release", j, None) for j in model.separating}
+    duration = v("problem.duration")
+    end = max(release.values()) + duration if release else duration
+    step = v("problem.output_step")
+    n = int(math.floor(end / step + 1e-9))
+    samples = np.arange(n + 1) * step
+    if end - samples[-1] > 1e-9:
+        samples = np.append(samples, end)
+    burns = []
+    for j in model.separating:
+        for k in range(len(model.thrusters)):
+            burns.append((j, k, at("ignition", j, k), at("cutoff", j, k)))
+    black_box = {}
+    impulsive = True
+    if model.mechanism == "black_box":
+        impulsive = v("mechanism.duration") == 0
+        if not impulsive:
+            black_box = {j: (release[j], at("black_box_end", j, None)) for j in model.separating}
+    table = [at("table", None, k) for k in range(model.n_table)]
+    return Schedule(end, samples, release, burns, black_box, table, impulsive)
+
+def time_modes(model: SeparationModel, sched: Schedule, t_mid: float, mode: np.ndarray) -> np.ndarray:
+    """``mode`` with the time-driven flags set for an interval containing ``t_mid``."""
+    L = model.modes
+    mode = mode.copy()
+    for j in range(1, model.n + 1):
+        mode[L.released(j)] = 1.0 if j in sched.release and t_mid > sched.release[j] else 0.0
+    for j, k, a, b in sched.burns:
+        mode[L.thruster(j, k)] = 1.0 if a <= t_mid < b else 0.0
+    for j, (a, b) in sched.black_box.items():
+        mode[L.black_box(j)] = 1.0 if a <= t_mid < b else 0.0
+    if model.n_table:
+        seg = bisect.bisect_right(sched.table_times, t_mid) - 1
+        for k in range(model.n_table):
+            mode[L.table_segment(k)] = 1.0 if k == min(seg, model.n_table - 1) else 0.0
+    return mode
+
+# --------------------------------------------------------------------------
+# Trajectory
+
+
+@dataclass
+class Trajectory:
+    """The numeric solution: every accepted DOP853 step with its dense
+    output and mode, and the means to evaluate any model function at any
+    time of the window.
+
+    Attributes
+    ----------
+    t0, t1 : ndarray (S,)
+        Start and end of each step [s] (a step cut by an event ends there).
+    h : ndarray (S,)
+        Length the step was computed with [s] (its dense output's scale).
+    y0 : ndarray (S, nx)
+        State at each step's start (after any jump at that time).
+    F : ndarray (S, 7, nx)
+        Dense-output coefficients.
+    mode : ndarray (S, nm)
+        Mode during each step.
+    samples : ndarray (K,)
+        Output sample times [s].
+    events : list of dict
+        Located state events ({"time", "strapon", "spring", "kind"}).
+    breakpoints : ndarray
+        Times of the time events [s].
+    """
+
+    compiled: CompiledModel
+    p: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    h: np.ndarray
+    y0: np.ndarray
+    F: np.ndarray
+    mode: np.ndarray
+    samples: np.ndarray
+    events: list
+    breakpoints: np.ndarray
+
+    @property
+    def model(self) -> SeparationModel:
+        return self.compiled.model
+
+    @property
+    def end(self) -> float:
+        return float(self.t1[-1])
+
+    def _step_index(self, t: np.ndarray) -> np.ndarray:
+        i = np.searchsorted(self.t0, t, side="right") - 1
+        return np.clip(i, 0, len(self.t0) - 1)
+
+    def states(self, t, columns=None) -> tuple[np.ndarray, np.ndarray]:
+        """States (m, nx) and modes (m, nm) at sorted times ``t`` [s]; at a
+        switch time the values after it (right-continuous). ``columns``
+        restricts the state to some of its entries."""
+        x, idx = self.dense(t, columns)
+        return x, self.mode[idx]
+
+    def dense(self, t, columns=None) -> tuple[np.ndarray, np.ndarray]:
+        """States (m, nx) at sorted times ``t`` [s] and the index of the
+        step each time falls in (see :meth:`states`)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if len(t) > 1:
+
+            cols = self._all_columns if columns is None else columns
+            fast = dense_states(self, t, cols)
+            if fast is not None:
+                return fast
+        idx = self._step_index(t)
+        s = (t - self.t0[idx]) / self.h[idx]
+        W = dense_weights(s)
+        cols = slice(None) if columns is None else columns
+        F = self.F[:, :, cols]
+        y0 = self.y0[:, cols]
+        x = np.empty((len(t), F.shape[2]))
+        # samples come sorted, so each step's samples are one block
+        cuts = (np.flatnonzero(np.diff(idx)) + 1).tolist()
+        for a, b in zip([0, *cuts], [*cuts, len(t)]):
+            i = idx[a]
+            np.matmul(W[a:b], F[i], out=x[a:b])
+            x[a:b] += y0[i]
+        return x, idx
+
+    @property
+    def _all_columns(self) -> np.ndarray:
+        return np.arange(self.y0.shape[1])
+
+    def evaluate(self, name: str, t) -> list[np.ndarray]:
+        """Model function ``name`` (inputs x, t, p, mode) at times ``t``;
+        one array per output, stacked along a new first axis."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        x, mode = self.states(t)
+        f = self.compiled.functions[name]
+        K = len(t)
+        if K <= FEW_TIMES:  # buffered calls, no DM round trip (refinement searches)
+            fast = self.compiled.fast(name)
+            shaped = [np.empty((K, *f.size_out(k))) if f.size2_out(k) > 1
+                      else np.empty((K, f.size1_out(k))) for k in range(f.n_out())]
+            for i in range(K):
+                for k, o in enumerate(fast(x[i], t[i], self.p, mode[i])):
+                    shaped[k][i] = o.reshape(f.size_out(k), order="F") if f.size2_out(k) > 1 else o
+            return shaped
+        # the mapped function through its buffers: the row-major (K, n)
+        # arrays are the map's column-major (n, K) inputs as they stand
+        outs = self.compiled.fast_mapped(name, K)(x.ravel(), t, np.tile(self.p, K), mode.ravel())
+        shaped = []
+        for k, o in enumerate(outs):
+            r, c = f.size_out(k)
+            # the map lays the K results side by side, column-major (r, K*c)
+            shaped.append(o.reshape(K, c, r).transpose(0, 2, 1).copy() if c > 1
+                          else o.reshape(K, r).copy())
+        return shaped
+
+    def core_moment(self, t) -> np.ndarray:
+        """Magnitude [N m] of the mechanism's moment on the core (the
+        ``disturbance`` output's moment rows, Eq. 14b) at times ``t``, (K,)."""
+        return np.linalg.norm(self.evaluate("disturbance", t)[0][:, 3:6], axis=1)
+
+    def nodes(self) -> np.ndarray:
+        """Samples, time events and state events, sorted [s]: the times at
+        which histories are tabulated."""
+        ev = [e["time"] for e in self.events]
+        t = np.concatenate([self.samples, self.breakpoints, ev])
+        # the last sample is the schedule's end, which the step grid holds
+        # rounded to 1e-12 s: keep it (clipped), do not drop it
+        t = np.minimum(t[(t >= 0) & (t <= self.end + 1e-9)], self.end)
+        return np.unique(t)
+
+def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
+              use_driver: bool = True) -> Trajectory:
+    """Integrate one run of the hybrid model.
+
+    Parameters
+    ----------
+    compiled : CompiledModel
+    p : ndarray
+        Parameter vector (see :class:`designer.model.dynamics.SeparationModel`).
+    rtol : float
+        Relative and absolute local error tolerance of DOP853 (SI units).
+    use_driver : bool
+        Run the step loop in C (:mod:`designer.native.driver`) when it is
+        compiled; False runs the same loop in Python (identical results).
+
+    Raises
+    ------
+    SolverError
+        The step size collapsed (a stiff or singular configuration).
+    """
+    model = compiled.model
+    sched = schedule(model, p)
+    deflection = compiled.fast("deflection")
+    L = model.modes
+    breakpoints = sched.breakpoints()
+    # rounded to 1e-12 s as numpy's round does it (scale, round half to even, unscale)
+    grid = sorted({round(v * 1e12) / 1e12 for v in (0.0, *breakpoints, sched.end)})
+    grid = [t for t in grid if t <= sched.end + _MERGE]
+    nx = model.nx
+
+    x = model.initial_state()
+    mode = np.zeros(L.size)
+    steps = _Steps()
+    events: list[dict] = []
+    released: set[int] = set()
+    h_try = min(0.05, sched.end)
+
+    for g, t in enumerate(grid[:-1]):
+        for j, tr in sched.release.items():
+            if j not in released and abs(tr - t) <= _MERGE:
+                x = compiled.fast(f"release_{j}")(x, t, p, mode, float(sched.impulsive))[0].copy()
+                released.add(j)
+                mode[L.released(j)] = 1.0
+                delta = deflection(x, t, p, mode)[0] if model.springs else ()
+                for k in range(len(model.springs)):
+                    i = (j - 1) * len(model.springs) + k
+                    mode[L.contact(j, k)] = 1.0 if delta[i] > 0 else 0.0
+        t_next = grid[g + 1]
+        mode = time_modes(model, sched, 0.5 * (t + t_next), mode)
+        while t < t_next - _MERGE:
+            driver = compiled.driver(mode) if use_driver else None
+            if driver is not None:
+                # the C loop runs the steps up to the segment's end or to the
+                # first step that ends across a spring's contact boundary
+                status, t, h_try, block = driver.run(x, t, t_next, h_try, p, rtol, _MERGE, SAFETY,
+                                                     MIN_FACTOR, MAX_FACTOR, _watch(model, mode))
+                steps.add_block(block, mode)
+                if status in (0, 2):
+                    continue
+                if status < 0:
+                    raise SolverError(f"integration step collapsed at t = {t:.6g} s")
+                h, factor, to_end = driver.pending
+                x_new = driver.x_new.copy()
+                F = driver.F_pending.reshape(nx, 7).T.copy()
+                to_end = bool(to_end)
+            else:
+                step = compiled.step(mode)
+                h = min(h_try, t_next - t)
+                while True:
+                    x_out, en_out, F_out = step(x, t, h, p, rtol)[:3]
+                    en = float(en_out[0])
+                    if en < 1:
+                        factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
+                        x_new, F = x_out.copy(), F_out.reshape(nx, 7).T.copy()
+                        break
+                    h *= max(MIN_FACTOR, SAFETY * en ** (-1 / 8))
+                    if h < 1e-12:
+                        raise SolverError(f"integration step collapsed at t = {t:.6g} s")
+                to_end = h == t_next - t  # after any rejection: only an accepted step counts
+            event = _first_spring_event(model, deflection, x, t, h, F, x_new, p, mode)
+            if event is None:
+                steps.add(t, t + h, h, x, F, mode)
+                x, t = x_new, (t_next if to_end else t + h)
+                if not to_end:  # a step cut short by the grid says nothing of h
+                    h_try = h * factor
+                continue
+            t_ev, x_ev, toggles = event
+            steps.add(t, t_ev, h, x, F, mode)
+            for j, k in toggles:
+                idx = L.contact(j, k)
+                mode[idx] = 1.0 - mode[idx]
+                events.append({"time": float(t_ev), "strapon": j, "spring": k,
+                               "kind": "contact" if mode[idx] else "separation"})
+            x, t = np.array(x_ev, dtype=float), t_ev
+    t0, t1, hh, y0, FF, modes = steps.arrays()
+    return Trajectory(compiled, p, t0, t1, hh, y0, FF, modes, sched.samples, events,
+                      np.array(sorted(breakpoints)))
+
+class _Steps:
+    """Accepted steps, gathered one by one (Python loop) or in blocks (C loop)."""
+
+    def __init__(self):
+        self.parts: list[tuple] = []
+
+    def add(self, t0, t1, h, y0, F, mode) -> None:
+        self.parts.append((np.array([t0]), np.array([t1]), np.array([h]), np.array(y0)[None],
+                           np.asarray(F)[None], mode[None].copy()))
+
+    def add_block(self, block, mode) -> None:
+        if len(block[0]):
+            self.parts.append((*block, np.repeat(mode[None], len(block[0]), axis=0)))
+
+    def arrays(self) -> tuple:
+        if len(self.parts) == 1:
+            return self.parts[0]
+        return tuple(np.concatenate(a) for a in zip(*self.parts))
+
+def _watch(model, mode) -> np.ndarray:
+    """Per deflection entry (strap-on j, spring k): +1 while in contact (the
+    deflection must stay > 0), -1 while not (must stay <= 0), 0 for a
+    strap-on not released."""
+    L = model.modes
+    ns = len(model.springs)
+    sign = np.zeros(model.n * ns)
+    if not ns:
+        return sign
+    for j in model.separating:
+        if mode[L.released(j)]:
+            for k in range(ns):
+                sign[(j - 1) * ns + k] = 1.0 if mode[L.contact(j, k)] > 0 else -1.0
+    return sign
+
+def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
+    """The earliest spring contact change within the step, located on its
+    dense output to ``EVENT_TIME_TOL``; None if there is none."""
+    if not model.springs:
+        return None
+    L = model.modes
+    d1 = deflection(x1, t0 + h, p, mode)[0].copy()
+    ns = len(model.springs)
+    crossing = []
+    for j in model.separating:
+        if not mode[L.released(j)]:
+            continue
+        for k in range(ns):
+            i = (j - 1) * ns + k
+            on = mode[L.contact(j, k)] > 0
+            if (on and d1[i] <= 0) or (not on and d1[i] > 0):
+                crossing.append((j, k, i))
+    if not crossing:
+        return None
+
+    def g(tau, i):
+        y = dense_output(x0, F, tau / h)
+        return float(deflection(y, t0 + tau, p, mode)[0][i])
+
+    best = None
+    for j, k, i in crossing:
+        if (g(0.0, i) > 0) == (d1[i] > 0):
+            continue  # already on the new side at the step's start
+        tau = brentq(g, 0.0, h, args=(i,), xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
+        if best is None or tau < best[0] - 1e3 * EVENT_TIME_TOL:
+            best = (tau, [(j, k)])
+        elif abs(tau - best[0]) <= 1e3 * EVENT_TIME_TOL:
+            best[1].append((j, k))
+    if best is None:
+        return None
+    tau = best[0]
+    return t0 + tau, dense_output(x0, F, tau / h), best[1]

@@ -1,0 +1,2 @@
+"""Studies built on simulation and the batch evaluator: specification
+envelopes, comparisons of designs and Monte Carlo dispersions."""

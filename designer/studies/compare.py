@@ -1,0 +1,509 @@
+"""``designer.compare``: designs side by side (docs/conventions.md §5).
+
+Every design (a problem file, or a ``design.toml`` written by ``designer
+solve``) is simulated with :func:`designer.simulate` in every scenario of
+its own ``[scenarios]`` section (none: the nominal one), and each run is
+reduced to the quantities an engineer weighs designs by:
+
+* the minimum clearance of each criterion the design evaluates, over its
+  separating strap-ons, with its time and strap-on, and the first contact
+  (strap-on, criterion, time, location), taken from ``summary.json``;
+* the peak and the RMS magnitude of the mechanism's disturbance moment on
+  the core (:func:`moment_rms`);
+* the mechanism's effort: the impulse of side thrusters
+  (:func:`thruster_impulse`) or of a black box (:func:`black_box_impulse`),
+  or the energy stored in the springs (:func:`spring_energy`);
+* the strap-ons' relative motion at the end of the window and the core's
+  minimum permissible attitude excursion (``summary.json``);
+* per design, its robustness margin: the worst minimum clearance over its
+  scenarios and criteria, minus its margin.
+
+A quantity a design does not have is ``None`` (``null`` in JSON, an empty
+cell in CSV, "–" in the tables), never a zero: a spring design has no
+impulse, a thruster design no spring energy, a design that does not
+evaluate a criterion no clearance under it, and a black box — which stands
+for the mechanism's effect on the strap-on only — no modelled reaction on
+the core. Side thrusters act on the strap-ons only, so their moment on the
+core is physically zero and reported as 0.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from designer.problem import scenarios as scenario_section
+from designer.results.files import atomic_write_text, to_json
+from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
+from designer.simulation.run import simulate
+
+MISSING = "–"
+"""Table cell of a quantity a design does not have."""
+
+UNITS = {
+    "min_clearance": "m", "time": "s", "core_moment": "N m", "impulse": "N s",
+    "spring_energy": "J", "radial_velocity": "m/s", "rates": "rad/s",
+    "permissible_excursion": "deg", "margin": "m", "robustness_margin": "m",
+}
+"""Units of the document's quantities (SI; the excursion in degrees)."""
+
+
+@dataclass
+class Run:
+    """Histories of one design x scenario, for the overlay figures.
+
+    Attributes
+    ----------
+    design : str
+        Name of the design in the comparison.
+    scenario : str
+        Label of the scenario (:func:`designer.problem.scenarios.label`).
+    margin : float
+        The design's clearance margin [m].
+    clearance : dict
+        Criterion -> (times [s], least clearance over the separating
+        strap-ons [m]) at the history nodes.
+    moment : tuple or None
+        (times [s], magnitude of the mechanism's moment on the core [N m])
+        at the disturbance nodes; None when the mechanism's reaction on the
+        core is not modelled (black box).
+    """
+
+    design: str
+    scenario: str
+    margin: float
+    clearance: dict
+    moment: tuple | None
+
+@dataclass
+class ComparisonResult:
+    """A comparison of designs, as numbers.
+
+    Attributes
+    ----------
+    problems : list of designer.problem.Problem
+        The designs, in the order given.
+    document : dict
+        The document written as ``comparison.json``: ``criteria`` (every
+        criterion some design evaluates), ``units`` and ``designs``, one
+        entry per design with its ``scenarios`` (see :func:`compare`).
+    runs : list of Run
+        Histories per design x scenario, in the document's order.
+    """
+
+    problems: list
+    document: dict
+    runs: list = field(default_factory=list)
+
+    def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
+        """Write ``comparison.json``, ``comparison.csv``, ``comparison.md``
+        and (``figures``) the overlay figures into ``directory``.
+
+        Returns
+        -------
+        list of Path
+            The files written.
+        """
+
+        directory = Path(directory)
+        written = [
+            atomic_write_text(directory / "comparison.json", to_json(self.document)),
+            atomic_write_text(directory / "comparison.csv", comparison_csv(self.document)),
+            atomic_write_text(directory / "comparison.md", comparison_markdown(self.document)),
+        ]
+        if figures:
+            from designer.plots.comparison import comparison_figures
+
+            written += comparison_figures(self, directory)
+        return written
+
+# --------------------------------------------------------------------------
+# computing
+
+
+def compare(problems: list) -> ComparisonResult:
+    """Simulate designs in their scenarios and put them side by side.
+
+    Parameters
+    ----------
+    problems : list of designer.problem.Problem
+        The designs: problem files or ``design.toml`` files of ``designer
+        solve``, loaded with :func:`designer.load_problem`. Each is run in
+        every scenario of its own ``[scenarios]`` section.
+
+    Returns
+    -------
+    ComparisonResult
+        ``document["designs"][i]`` holds ``name`` (the problem name, made
+        unique with ``[k]``), ``file``, ``mechanism``, ``criteria``,
+        ``margin`` [m], ``scenarios`` (one entry per scenario, see
+        :func:`scenario_entry`) and ``robustness`` (:func:`robustness`).
+
+    Raises
+    ------
+    ValueError
+        No design given.
+    """
+    if not problems:
+        raise ValueError("compare needs at least one design")
+    criteria = list(dict.fromkeys(c for p in problems for c in p.clearance.criteria))
+    designs, runs = [], []
+    for problem, name in zip(problems, design_names(problems)):
+        entry, design_runs = design_entry(problem, name, criteria)
+        designs.append(entry)
+        runs += design_runs
+    document = {"criteria": criteria, "units": UNITS, "designs": designs}
+    return ComparisonResult(list(problems), document, runs)
+
+def design_names(problems: list) -> list[str]:
+    """Problem names, a repeated one numbered ``name [2]``, ``name [3]``..."""
+    seen: dict[str, int] = {}
+    names = []
+    for p in problems:
+        seen[p.name] = seen.get(p.name, 0) + 1
+        names.append(p.name if seen[p.name] == 1 else f"{p.name} [{seen[p.name]}]")
+    return names
+
+def design_entry(problem, name: str, criteria: list[str]) -> tuple[dict, list[Run]]:
+    """One design simulated in each of its scenarios.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+    name : str
+        Its name in the comparison.
+    criteria : list of str
+        Every criterion of the comparison (those the design does not
+        evaluate come out as None).
+
+    Returns
+    -------
+    (dict, list of Run)
+        The design's entry of the document and its histories.
+    """
+    entries, runs = [], []
+    for values in scenario_section.expand(problem):
+        sim = simulate(problem, values=values)
+        entries.append(scenario_entry(sim, values, criteria))
+        runs.append(run_histories(sim, name, entries[-1]))
+    entry = {"name": name, "file": str(problem.source), "mechanism": problem.mechanism.type,
+             "criteria": list(problem.clearance.criteria), "margin": problem.clearance.margin,
+             "scenarios": entries}
+    entry["robustness"] = robustness(entry)
+    return entry, runs
+
+def scenario_entry(sim, values: dict, criteria: list[str]) -> dict:
+    """The comparison's numbers of one simulation.
+
+    Parameters
+    ----------
+    sim : designer.simulation.run.SimulationResult
+    values : dict
+        The scenario's parameter values (key path -> value).
+    criteria : list of str
+
+    Returns
+    -------
+    dict
+        ``label``, ``values``, ``outcome``, ``window`` [s];
+        ``min_clearance``: criterion -> {``value`` [m], ``time`` [s],
+        ``strapon``} or None; ``contact`` (:func:`first_contact`);
+        ``core_moment``: {``peak``, ``rms``} [N m], None values when not
+        modelled; ``impulse`` [N s] and ``spring_energy`` [J] (None when
+        the mechanism has none); ``final`` (:func:`final_motion`);
+        ``permissible_excursion`` (:func:`permissible_excursion`).
+    """
+    s = sim.summary
+    effort = mechanism_effort(sim)
+    return {
+        "label": scenario_section.label(values),
+        "values": dict(values),
+        "outcome": s["outcome"],
+        "window": s["duration"],
+        "min_clearance": least_clearances(s, criteria),
+        "contact": first_contact(s),
+        "core_moment": core_moment(sim),
+        "impulse": effort["impulse"],
+        "spring_energy": effort["spring_energy"],
+        "final": final_motion(s),
+        "permissible_excursion": permissible_excursion(s),
+    }
+
+def least_clearances(summary: dict, criteria: list[str]) -> dict:
+    """Minimum clearance of each criterion over the separating strap-ons.
+
+    Parameters
+    ----------
+    summary : dict
+        ``summary.json`` of a simulation.
+    criteria : list of str
+
+    Returns
+    -------
+    dict
+        Criterion -> {``value`` [m], ``time`` [s], ``strapon``} for the
+        criteria the simulation evaluated (the first strap-on on a tie),
+        None for the others.
+    """
+    out = {}
+    separating = [e for e in summary["strapons"] if e["separating"]]
+    for name in criteria:
+        if name not in summary["criteria"]:
+            out[name] = None
+            continue
+        e = min(separating, key=lambda e: e["min_clearance"][name])
+        out[name] = {"value": e["min_clearance"][name], "time": e["min_clearance_time"][name],
+                     "strapon": e["number"]}
+    return out
+
+def first_contact(summary: dict) -> dict | None:
+    """The earliest contact of any separating strap-on, or None.
+
+    Returns
+    -------
+    dict or None
+        {``strapon``, ``criterion``, ``time`` [s], ``location``}.
+    """
+    hits = [(e["contact"]["time"], e["number"], e["contact"]) for e in summary["strapons"]
+            if e["separating"] and e["contact"] is not None]
+    if not hits:
+        return None
+    t, j, c = min(hits, key=lambda h: (h[0], h[1]))
+    return {"strapon": j, "criterion": c["criterion"], "time": t, "location": c["location"]}
+
+def core_moment(sim) -> dict:
+    """Peak and RMS magnitude of the mechanism's moment on the core [N m].
+
+    The peak is ``summary.json``'s (maximum over the disturbance nodes);
+    the RMS is :func:`moment_rms`. Both are None for a black box, which
+    models the mechanism's effect on the strap-ons but not its reaction on
+    the core; thrusters have none (docs/conventions.md §2), so theirs are 0.
+    """
+    if sim.problem.mechanism.type == "black_box":
+        return {"peak": None, "rms": None}
+    return {"peak": sim.summary["core"]["peak_disturbance_moment_magnitude"],
+            "rms": moment_rms(sim.trajectory_solution, sim.disturbance_times)}
+
+def mechanism_effort(sim) -> dict:
+    """The mechanism's impulse [N s] and stored spring energy [J] of a run
+    (None for what its type does not have), from the parameter vector the
+    simulation used."""
+    traj = sim.trajectory_solution
+    model, p = traj.model, traj.p
+    kind = model.mechanism
+    impulse = energy = None
+    if kind == "thrusters":
+        impulse = thruster_impulse(model, p, traj.end)
+    elif kind == "black_box":
+        impulse = black_box_impulse(model, p)
+    else:
+        energy = spring_energy(model, p)
+    return {"impulse": impulse, "spring_energy": energy}
+
+def final_motion(summary: dict) -> list[dict]:
+    """Each separating strap-on's motion at the end of the window:
+    ``strapon``, ``radial_velocity`` relative to the core's centre of mass
+    along its X_S2 [m/s] and body ``rates`` [rad/s] (``summary.json``)."""
+    return [{"strapon": e["number"], "radial_velocity": e["final"]["radial_velocity"],
+             "rates": list(e["final"]["rates"])}
+            for e in summary["strapons"] if e["separating"]]
+
+def permissible_excursion(summary: dict) -> dict:
+    """The core's minimum permissible attitude excursion over the window
+    (paper Eqs. 20-23, ``summary.json``): ``min_deg`` [deg], ``time`` [s]
+    and ``strapon``, all None when unlimited."""
+    core = summary["core"]
+    return {"min_deg": core.get("permissible_excursion_min_deg"),
+            "time": core.get("permissible_excursion_min_time"),
+            "strapon": core.get("permissible_excursion_strapon")}
+
+def robustness(design: dict) -> dict:
+    """A design's worst minimum clearance over its scenarios and criteria.
+
+    Returns
+    -------
+    dict
+        ``worst_min_clearance`` [m], the ``criterion`` and ``scenario``
+        (label) where it occurs, ``margin`` [m] and ``robustness_margin``
+        = worst minimum clearance - margin [m] (negative: some scenario
+        misses the margin).
+    """
+    worst = min(((sc["min_clearance"][c]["value"], c, sc["label"])
+                 for sc in design["scenarios"] for c in design["criteria"]),
+                key=lambda w: w[0])
+    return {"worst_min_clearance": worst[0], "criterion": worst[1], "scenario": worst[2],
+            "margin": design["margin"], "robustness_margin": worst[0] - design["margin"]}
+
+def run_histories(sim, name: str, entry: dict) -> Run:
+    """The histories of one simulation drawn by the overlay figures."""
+    cols = [j - 1 for j in sim.problem.separating]
+    clearance = {c: (h.times, h.clearance[:, cols].min(axis=1)) for c, h in sim.clearances.items()}
+    moment = None
+    if entry["core_moment"]["peak"] is not None:
+        moment = (sim.disturbance_times, np.linalg.norm(sim.disturbance[:, 3:6], axis=1))
+    return Run(name, entry["label"], sim.problem.clearance.margin, clearance, moment)
+
+# --------------------------------------------------------------------------
+# tables
+
+
+def csv_columns(criteria: list[str]) -> list[str]:
+    """Header of ``comparison.csv`` (units in the names)."""
+    cols = ["design", "file", "mechanism", "scenario", "outcome", "margin_m"]
+    for c in criteria:
+        cols += [f"min_clearance_{c}_m", f"min_clearance_{c}_time_s", f"min_clearance_{c}_strapon"]
+    cols += ["contact_strapon", "contact_criterion", "contact_time_s", "contact_location",
+             "core_moment_peak_Nm", "core_moment_rms_Nm", "impulse_Ns", "spring_energy_J",
+             "final_radial_velocity_min_m_s", "final_radial_velocity_max_m_s"]
+    for i in (1, 2, 3):
+        cols += [f"final_rate_w{i}_min_rad_s", f"final_rate_w{i}_max_rad_s"]
+    cols += ["final_rate_magnitude_max_rad_s", "permissible_excursion_min_deg",
+             "permissible_excursion_time_s", "permissible_excursion_strapon",
+             "design_worst_min_clearance_m", "design_robustness_margin_m"]
+    return cols
+
+def table_rows(document: dict) -> list[dict]:
+    """One flat row per design x scenario, keyed by :func:`csv_columns`
+    (None where a design lacks the quantity)."""
+    rows = []
+    for d in document["designs"]:
+        for sc in d["scenarios"]:
+            rows.append(_row(document["criteria"], d, sc))
+    return rows
+
+def _row(criteria: list[str], design: dict, sc: dict) -> dict:
+    row = {"design": design["name"], "file": design["file"], "mechanism": design["mechanism"],
+           "scenario": sc["label"], "outcome": sc["outcome"], "margin_m": design["margin"]}
+    for c in criteria:
+        m = sc["min_clearance"][c] or {}
+        row[f"min_clearance_{c}_m"] = m.get("value")
+        row[f"min_clearance_{c}_time_s"] = m.get("time")
+        row[f"min_clearance_{c}_strapon"] = m.get("strapon")
+    contact = sc["contact"] or {}
+    row.update({"contact_strapon": contact.get("strapon"),
+                "contact_criterion": contact.get("criterion"),
+                "contact_time_s": contact.get("time"), "contact_location": contact.get("location"),
+                "core_moment_peak_Nm": sc["core_moment"]["peak"],
+                "core_moment_rms_Nm": sc["core_moment"]["rms"],
+                "impulse_Ns": sc["impulse"], "spring_energy_J": sc["spring_energy"]})
+    vr = [f["radial_velocity"] for f in sc["final"]]
+    rates = np.array([f["rates"] for f in sc["final"]])
+    row["final_radial_velocity_min_m_s"], row["final_radial_velocity_max_m_s"] = min(vr), max(vr)
+    for i in (1, 2, 3):
+        row[f"final_rate_w{i}_min_rad_s"] = float(rates[:, i - 1].min())
+        row[f"final_rate_w{i}_max_rad_s"] = float(rates[:, i - 1].max())
+    row["final_rate_magnitude_max_rad_s"] = float(np.linalg.norm(rates, axis=1).max())
+    exc = sc["permissible_excursion"]
+    row.update({"permissible_excursion_min_deg": exc["min_deg"],
+                "permissible_excursion_time_s": exc["time"],
+                "permissible_excursion_strapon": exc["strapon"],
+                "design_worst_min_clearance_m": design["robustness"]["worst_min_clearance"],
+                "design_robustness_margin_m": design["robustness"]["robustness_margin"]})
+    return row
+
+def comparison_csv(document: dict) -> str:
+    """``comparison.csv``: one row per design x scenario, empty cells for
+    missing quantities."""
+    cols = csv_columns(document["criteria"])
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(cols)
+    for row in table_rows(document):
+        writer.writerow([_csv_cell(row[c]) for c in cols])
+    return buf.getvalue()
+
+def _csv_cell(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.10g}"
+    return str(v)
+
+def _num(v, fmt: str) -> str:
+    return MISSING if v is None else format(v, fmt)
+
+def _span(lo, hi, fmt: str) -> str:
+    """``lo`` or ``lo to hi`` when the strap-ons differ in the shown digits."""
+    a, b = format(lo, fmt), format(hi, fmt)
+    return a if a == b else f"{a} to {b}"
+
+def _contact_text(c: dict | None) -> str:
+    if c is None:
+        return "none"
+    return f"strap-on {c['strapon']}, {c['criterion']}, {c['location']} at {c['time']:.4f} s"
+
+def markdown_header(criteria: list[str]) -> list[str]:
+    """Column titles of the markdown table (units in parentheses)."""
+    return (["design", "mechanism", "scenario", "outcome"]
+            + [f"{c} min clearance (m) at t (s)" for c in criteria]
+            + ["first contact (clearance < margin)", "peak core moment (N m)", "RMS core moment (N m)",
+               "impulse (N s)", "spring energy (J)", "final radial velocity (m/s)",
+               "final pitch rate w3 (rad/s)", "min permissible core excursion (deg)"])
+
+def markdown_cells(criteria: list[str], row: dict) -> list[str]:
+    """One row of the markdown table as text cells."""
+    cells = [f"`{row['design']}`", row["mechanism"], row["scenario"], row["outcome"]]
+    for c in criteria:
+        v = row[f"min_clearance_{c}_m"]
+        cells.append(MISSING if v is None else f"{v:.4f} at {row[f'min_clearance_{c}_time_s']:.4f}")
+    contact = None if row["contact_time_s"] is None else {
+        "strapon": row["contact_strapon"], "criterion": row["contact_criterion"],
+        "location": row["contact_location"], "time": row["contact_time_s"]}
+    cells += [_contact_text(contact), _num(row["core_moment_peak_Nm"], ".4g"),
+              _num(row["core_moment_rms_Nm"], ".4g"), _num(row["impulse_Ns"], ".6g"),
+              _num(row["spring_energy_J"], ".6g"),
+              _span(row["final_radial_velocity_min_m_s"], row["final_radial_velocity_max_m_s"], ".3f"),
+              _span(row["final_rate_w3_min_rad_s"], row["final_rate_w3_max_rad_s"], ".4f"),
+              _num(row["permissible_excursion_min_deg"], ".3f")]
+    return cells
+
+def robustness_text(design: dict) -> str:
+    """One line: a design's robustness margin and where its worst case is."""
+    r = design["robustness"]
+    return (f"`{design['name']}`: {r['robustness_margin']:+.3g} m (worst minimum clearance "
+            f"{r['worst_min_clearance']:.4f} m, {r['criterion']}, {r['scenario']}; "
+            f"margin {r['margin']:g} m)")
+
+def comparison_markdown(document: dict) -> str:
+    """``comparison.md``: a GitHub pipe table (one header row) of every
+    design x scenario, then one robustness line per design."""
+    crit = document["criteria"]
+    header = markdown_header(crit)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in table_rows(document):
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in markdown_cells(crit, row))
+                     + " |")
+    note = ("Minimum clearances over the separating strap-ons and the window; outcome and "
+            "first contact against each design's own margin (docs/conventions.md §5); "
+            f"{MISSING}: the design does not have the quantity.")
+    title = ("Robustness margin (worst minimum clearance over the design's scenarios and "
+             "criteria, minus its margin):")
+    lines += ["", note, "", title, ""]
+    lines += [f"- {robustness_text(d)}" for d in document["designs"]]
+    return "\n".join(lines) + "\n"
+
+def print_comparison(document: dict, out: Path) -> None:
+    """The comparison on the terminal, then where it was written."""
+    crit = document["criteria"]
+    runs = sum(len(d["scenarios"]) for d in document["designs"])
+    print(f"comparison of {len(document['designs'])} designs, {runs} runs "
+          f"(minimum clearance in m per criterion; core moment in N m)")
+    head = (f"  {'design':<28} {'scenario':<26} {'outcome':<9}"
+            + "".join(f" {c[:10]:>10}" for c in crit)
+            + f" {'peak M':>10} {'RMS M':>10} {'impulse':>10} {'energy':>10}")
+    print(head + "   (impulse N s, energy J)")
+    for row in table_rows(document):
+        cells = "".join(f" {_num(row[f'min_clearance_{c}_m'], '.4f'):>10}" for c in crit)
+        print(f"  {row['design'][:28]:<28} {row['scenario'][:26]:<26} {row['outcome']:<9}{cells}"
+              f" {_num(row['core_moment_peak_Nm'], '.4g'):>10}"
+              f" {_num(row['core_moment_rms_Nm'], '.4g'):>10}"
+              f" {_num(row['impulse_Ns'], '.6g'):>10} {_num(row['spring_energy_J'], '.6g'):>10}")
+    for d in document["designs"]:
+        print(f"  robustness {robustness_text(d).replace('`', '')}")
+    print(f"  written to {out}/")
+
+__all__ = ["ComparisonResult", "Run", "compare", "print_comparison"]

@@ -1,0 +1,137 @@
+"""Where blocks of samples run: in this process on both cores, or on a Dask
+cluster (a local one started here, or an existing one by its address).
+
+A run is a list of independent blocks; :func:`run_blocks` hands them to an
+executor, collects each finished block as it arrives (in any order),
+checkpoints the finished ones atomically and drives a progress bar. Blocks
+are pure functions of (job, block number), so where and in which order they
+run never changes a result.
+
+Dask (``dask.distributed``) is used because it is the standard Python
+engine for this shape of work: one scheduler API from a laptop to a
+cluster, futures completing in any order, pure-Python workers that need
+nothing but this package installed.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from designer.studies.checkpoint import Checkpoint
+
+CHECKPOINT_INTERVAL = 2.0
+"""s, least time between two checkpoint writes (the last block is always written)."""
+
+
+@dataclass
+class Engine:
+    """How to run blocks.
+
+    Attributes
+    ----------
+    kind : str
+        ``"local"`` (this process), ``"dask-local"`` (a local cluster of
+        ``workers`` single-threaded processes started for the run) or
+        ``"dask"`` (the running cluster at ``scheduler``).
+    workers : int or None
+    scheduler : str or None
+    threads : int
+        Cores a local run spreads each block over.
+    """
+
+    kind: str = "local"
+    workers: int | None = None
+    scheduler: str | None = None
+    threads: int = 2
+
+    @classmethod
+    def choose(cls, workers: int | None = None, scheduler: str | None = None,
+               threads: int = 2) -> Engine:
+        if scheduler is not None and workers is not None:
+            raise ValueError("give either workers (a local Dask cluster) or scheduler (a running "
+                             "one), not both")
+        if scheduler is not None:
+            return cls("dask", scheduler=scheduler, threads=1)
+        if workers is not None:
+            if workers < 1:
+                raise ValueError(f"workers must be >= 1 (got {workers})")
+            return cls("dask-local", workers=int(workers), threads=1)
+        return cls("local", threads=max(1, int(threads)))
+
+    def describe(self) -> dict:
+        return {"kind": self.kind, "workers": self.workers, "scheduler": self.scheduler,
+                "threads_per_worker": self.threads}
+
+def run_blocks(engine: Engine, task: Callable, job: dict, blocks: int, store: Callable,
+               checkpoint: Checkpoint | None, arrays: dict, done: np.ndarray,
+               progress=None) -> None:
+    """Run every block not yet ``done``.
+
+    Parameters
+    ----------
+    task : callable
+        ``task(job, block) -> dict of arrays``: a module-level function (Dask
+        pickles it by reference).
+    store : callable
+        ``store(arrays, block, result)`` copies a finished block into ``arrays``.
+    checkpoint : Checkpoint or None
+        Saved with ``arrays`` and ``done`` (under ``__done__``) as blocks finish.
+    arrays : dict of ndarray
+        The run's result arrays, filled in place.
+    done : ndarray of bool (blocks,)
+        Finished blocks, updated in place.
+    progress : callable, optional
+        Called with the number of each block as it finishes.
+    """
+    todo = [b for b in range(blocks) if not done[b]]
+    last = [time.perf_counter()]
+
+    def finished(block, result):
+        store(arrays, block, result)
+        done[block] = True
+        if checkpoint is not None and (time.perf_counter() - last[0] >= CHECKPOINT_INTERVAL
+                                       or done.all()):
+            checkpoint.save(int(done.sum()), {**arrays, "__done__": done})
+            last[0] = time.perf_counter()
+        if progress is not None:
+            progress(block)
+
+    try:
+        if engine.kind == "local":
+            for b in todo:
+                finished(b, task(job, b))
+        else:
+            _run_dask(engine, task, job, todo, finished)
+    finally:
+        # whatever stopped the run, what finished is kept
+        if checkpoint is not None and done.any() and not done.all():
+            checkpoint.save(int(done.sum()), {**arrays, "__done__": done})
+
+def _run_dask(engine: Engine, task, job, todo, finished) -> None:
+
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if engine.kind == "dask-local":
+        cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        client = Client(engine.scheduler)
+    try:
+        # one copy of the job per worker (a list: scatter would split a dict)
+        job_future = client.scatter([job], broadcast=True)[0]
+        futures = {client.submit(task, job_future, b, pure=False): b for b in todo}
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+__all__ = ["Engine", "run_blocks"]

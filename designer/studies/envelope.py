@@ -1,0 +1,490 @@
+"""``designer.envelope``: specification envelopes (paper Example 2, Fig. 7).
+
+For a problem with an ``[envelope]`` section (two swept parameters) and
+optionally ``[scenarios]`` (uncertain conditions), :func:`envelope`
+
+1. sweeps the grid in every scenario with the batch evaluator
+   (:mod:`designer.batch.evaluator`): the field of minimum clearance over the window,
+   the safe mask (clearance >= margin) and the common safe region (safe
+   in every scenario); long sweeps show a progress bar and checkpoint
+   finished blocks, so an interrupted sweep resumes where it stopped;
+2. refines the boundary of every scenario's region and of the common region
+   beyond the grid: bisection along the grid lines with the batch evaluator
+   (:func:`designer.studies.region.refined_boundary`);
+3. computes the specification: a convex polygon inside the common region
+   (:func:`designer.studies.region.inner_polygon`), the largest axis-aligned box
+   (nominal ± tolerance) and the largest inscribed ellipse in it (cvxpy);
+4. verifies both with the single-case simulator (adaptive DOP853,
+   continuous-time minima: :func:`designer.simulation.trajectory.integrate` and
+   :mod:`designer.criteria.history`, the code behind
+   :func:`designer.simulate`) at points along their boundaries in every
+   scenario, and with the batch evaluator on a lattice inside them; a shape
+   that fails is shrunk about its centre until it passes.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from designer.batch.evaluator import BatchEvaluator
+from designer.criteria import history
+from designer.errors import ProblemError
+from designer.problem import scenarios as scenario_module
+from designer.problem.load import problem_from_dict
+from designer.problem.paths import editable_data, numeric_leaves, problem_data
+from designer.problem.scenarios import label as scenario_label
+from designer.results.files import atomic_write_text, to_json
+from designer.simulation.trajectory import compiled_model, integrate, schedule
+from designer.studies import region
+from designer.studies.checkpoint import Checkpoint, fingerprint
+
+BLOCK = 16384
+"""Most cases per checkpointed block of the sweep (fewer when cases are
+expensive: see :func:`block_size`)."""
+BLOCK_WORK = 2_000_000
+"""RK4 steps per block, about a second or two of work."""
+CHECKPOINT_NAME = "envelope-checkpoint.npz"
+INTERIOR_LATTICE = 21
+"""Points per axis of the lattice checked inside each shape by the batch evaluator."""
+VERSION = 1
+
+
+@dataclass
+class EnvelopeResult:
+    """Everything an envelope produced, as numbers.
+
+    Attributes
+    ----------
+    problem : designer.problem.Problem
+    document : dict
+        The document written as ``envelope.json``.
+    axes : list of dict
+        ``{"path", "label", "values" (ndarray)}`` per axis.
+    scenarios : list of dict
+        Parameter values of each scenario.
+    min_clearance : ndarray (S, n1, n2)
+        Least minimum clearance over the criteria and separating strap-ons
+        per scenario and grid point [m].
+    by_criterion : dict of ndarray (S, n1, n2)
+    safe : ndarray (S, n1, n2) of bool
+    common_safe : ndarray (n1, n2) of bool
+    boundaries : list of list of ndarray (m, 2)
+        Refined boundary polylines per scenario (axis units).
+    common_boundary : list of ndarray (m, 2)
+    specification : dict or None
+        ``box``, ``ellipse``, ``polygon`` (axis units), verification.
+    margin : float
+    """
+
+    problem: object
+    document: dict
+    axes: list
+    scenarios: list
+    min_clearance: np.ndarray
+    by_criterion: dict
+    safe: np.ndarray
+    common_safe: np.ndarray
+    boundaries: list
+    common_boundary: list
+    specification: dict | None
+    margin: float
+    labels: list = field(default_factory=list)
+
+    def json(self) -> str:
+        """``envelope.json``'s text: compact (the grids are large), one line."""
+        return to_json(self.document, compact=True)
+
+    def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
+        """Write ``envelope.json`` and the figures into ``directory``."""
+
+        directory = Path(directory)
+        written = [atomic_write_text(directory / "envelope.json", self.json())]
+        if figures:
+            from designer.plots.envelope import envelope_figures
+
+            written += envelope_figures(self, directory)
+        return written
+
+def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | None = None,
+             threads: int = 2) -> EnvelopeResult:
+    """Compute a problem's specification envelope (module notes).
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+        With an ``[envelope]`` section.
+    checkpoint : str or Path, optional
+        Folder of the sweep's checkpoint file (the output folder); a
+        checkpoint of the same sweep found there is resumed. None: no
+        checkpoint.
+    progress : bool, optional
+        Show a progress bar (default: when standard error is a terminal).
+    threads : int
+        Cores of the batch evaluator.
+
+    Returns
+    -------
+    EnvelopeResult
+
+    Raises
+    ------
+    ProblemError
+        The problem has no ``[envelope]`` section.
+    """
+
+    env = problem.envelope
+    if env is None:
+        raise ProblemError("envelope", "the problem has no [envelope] section", problem.source)
+    t_start = time.perf_counter()
+    criteria = list(env.criteria or problem.clearance.criteria)
+    margin = float(problem.clearance.margin if env.margin is None else env.margin)
+    scenarios = scenario_module.expand(problem)
+
+    leaves = numeric_leaves(problem_data(problem))
+    axes = [{"path": ax.path, "label": ax.label or ax.path,
+             "values": np.linspace(ax.range[0], ax.range[1], ax.points),
+             "linked": {p: leaves[p] - leaves[ax.path] for p in ax.linked}} for ax in env.axes]
+    a, b = axes[0]["values"], axes[1]["values"]
+    timing = {}
+
+    evaluator = BatchEvaluator(problem, criteria, margin=margin, step=env.step, threads=threads)
+    t0 = time.perf_counter()
+    if env.step is None:
+        evaluator.choose_step(_sample(axes, scenarios))
+    evaluator.compile()
+    timing["step_choice_and_compile"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    sweep, resumed = _sweep(evaluator, axes, scenarios, problem, criteria, margin, checkpoint, progress)
+    timing["sweep"] = time.perf_counter() - t0
+    S, n1, n2 = len(scenarios), len(a), len(b)
+    by_criterion = {c: sweep[f"min_{c}"].reshape(S, n1, n2) for c in criteria}
+    field_min = np.min(np.stack(list(by_criterion.values())), axis=0)
+    safe = field_min >= margin
+    common = np.all(safe, axis=0)
+
+    t0 = time.perf_counter()
+    its = env.boundary_iterations
+    boundaries = []
+    for s in range(S):
+        F = field_min[s] - margin
+        boundaries.append(region.refined_boundary(
+            a, b, F, lambda pts, s=s: _worst(evaluator, axes, [scenarios[s]], pts) - margin, its))
+    common_F = np.min(field_min, axis=0) - margin
+    common_boundary = region.refined_boundary(
+        a, b, common_F, lambda pts: _worst(evaluator, axes, scenarios, pts) - margin, its)
+    timing["boundaries"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    spec = _specification(problem, evaluator, axes, scenarios, common, common_boundary, criteria,
+                          margin, env)
+    timing["specification_and_verification"] = time.perf_counter() - t0
+    timing["total"] = time.perf_counter() - t_start
+
+    labels = [scenario_label(v) for v in scenarios]
+    tol = [float((ax["values"][1] - ax["values"][0]) / 2 ** its) for ax in axes]
+    doc = {
+        "problem": problem.name,
+        "criteria": criteria,
+        "margin": margin,
+        "axes": [{"path": ax["path"], "label": ax["label"], "values": ax["values"],
+                  **({"linked": ax["linked"]} if ax["linked"] else {})} for ax in axes],
+        "scenarios": [
+            {"values": scenarios[s], "label": labels[s],
+             "min_clearance": np.round(field_min[s], 6),
+             "safe": safe[s],
+             **({"min_clearance_by_criterion": {c: np.round(by_criterion[c][s], 6) for c in criteria}}
+                if len(criteria) > 1 else {}),
+             "safe_fraction": float(safe[s].mean()),
+             "boundary": [ln for ln in boundaries[s]]}
+            for s in range(S)],
+        "common_safe": common,
+        "common_safe_fraction": float(common.mean()),
+        "common_boundary": common_boundary,
+        "specification": _spec_document(spec),
+        "boundary_refinement": {
+            "method": "bisection along the grid lines (batch evaluator), chord root of the last "
+                      "bracket; polylines join the refined crossings",
+            "iterations": its, "tolerance": tol},
+        "batch": evaluator.describe(),
+        "cases": int(S * n1 * n2),
+        "resumed_blocks": resumed,
+        "timing_s": timing,
+    }
+    return EnvelopeResult(problem, doc, axes, scenarios, field_min, by_criterion, safe, common,
+                          boundaries, common_boundary, spec, margin, labels)
+
+# --------------------------------------------------------------------------
+# sweep
+
+
+def _case_values(axes, scenarios, index: np.ndarray) -> dict:
+    """Parameter values of the flat case indices (scenario-major, then i, then j)."""
+    a, b = axes[0]["values"], axes[1]["values"]
+    n1, n2 = len(a), len(b)
+    s, rest = np.divmod(index, n1 * n2)
+    i, j = np.divmod(rest, n2)
+    values = {**_axis_values(axes[0], a[i]), **_axis_values(axes[1], b[j])}
+    for path in {k for sc in scenarios for k in sc}:
+        values[path] = np.array([scenarios[k].get(path, np.nan) for k in range(len(scenarios))])[s]
+    return values
+
+def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progress):
+    """Minimum clearance and its time per criterion for every case, by
+    checkpointed blocks. Returns (arrays, number of blocks resumed)."""
+
+    S, n1, n2 = len(scenarios), len(axes[0]["values"]), len(axes[1]["values"])
+    total = S * n1 * n2
+    names = [f"{kind}_{c}" for c in criteria for kind in ("min", "time", "first")]
+    arrays = {k: np.full(total, np.nan) for k in names}
+    block = block_size(evaluator)
+    nblocks = math.ceil(total / block)
+    ck = None
+    done = 0
+    if folder is not None:
+        key = fingerprint(VERSION, problem_data(problem), criteria, margin,
+                          [ax["values"] for ax in axes], [ax["path"] for ax in axes], scenarios,
+                          evaluator.step, block)
+        ck = Checkpoint(Path(folder) / CHECKPOINT_NAME, key)
+        loaded = ck.load()
+        if loaded is not None and set(loaded[1]) == set(names):
+            done, arrays = loaded
+    resumed = done
+    bar = _progress_bar(total, done * block, progress)
+    try:
+        for blk in range(done, nblocks):
+            idx = np.arange(blk * block, min(total, (blk + 1) * block))
+            res = evaluator.evaluate(_case_values(axes, scenarios, idx),
+                                     progress=bar.update if bar is not None else None)
+            for c in criteria:
+                m = res.min_clearance[c]
+                col = np.argmin(m, axis=1)
+                rows = np.arange(len(idx))
+                arrays[f"min_{c}"][idx] = m[rows, col]
+                arrays[f"time_{c}"][idx] = res.min_time[c][rows, col]
+                fb = res.first_below[c]
+                with np.errstate(invalid="ignore"):
+                    arrays[f"first_{c}"][idx] = np.where(np.all(np.isnan(fb), axis=1), np.nan,
+                                                         np.nanmin(np.where(np.isnan(fb), np.inf, fb),
+                                                                   axis=1))
+            done = blk + 1
+            if ck is not None and done < nblocks:
+                ck.save(done, arrays)
+    finally:
+        if bar is not None:
+            bar.close()
+    if ck is not None:
+        ck.remove()  # the sweep is complete: its results go into envelope.json
+    return arrays, resumed
+
+def block_size(evaluator) -> int:
+    """Cases per checkpointed block: about :data:`BLOCK_WORK` RK4 steps (a
+    deterministic function of the problem and the step, so that a resumed
+    sweep cuts the same blocks), at most :data:`BLOCK`."""
+
+    model = evaluator.model
+    end = schedule(model, model.p_nominal).end
+    steps = math.ceil(end / evaluator.step) * (4 if model.springs else 1)
+    return int(min(BLOCK, max(256, BLOCK_WORK // max(steps, 1))))
+
+def _progress_bar(total, initial, progress):
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if not progress:
+        return None
+
+    return tqdm(total=total, initial=min(initial, total), unit="case", unit_scale=True,
+                desc="envelope sweep", file=sys.stderr, leave=False)
+
+def _sample(axes, scenarios, k: int = 5) -> dict:
+    """A k x k sub-grid of the axes in every scenario (the step choice's sample)."""
+    a = np.linspace(axes[0]["values"][0], axes[0]["values"][-1], k)
+    b = np.linspace(axes[1]["values"][0], axes[1]["values"][-1], k)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    pts = np.column_stack([A.ravel(), B.ravel()])
+    return _point_values(axes, scenarios, pts)[0]
+
+def _point_values(axes, scenarios, pts: np.ndarray):
+    """Values of every point (k, 2) in every scenario, scenario-major."""
+    k = len(pts)
+    values = {**_axis_values(axes[0], np.tile(pts[:, 0], len(scenarios))),
+              **_axis_values(axes[1], np.tile(pts[:, 1], len(scenarios)))}
+    for path in {p for sc in scenarios for p in sc}:
+        values[path] = np.repeat([sc.get(path, np.nan) for sc in scenarios], k)
+    return values, k
+
+def _axis_values(axis: dict, v) -> dict:
+    """An axis's value and those of the paths linked to it."""
+    return {axis["path"]: v, **{p: v + offset for p, offset in axis["linked"].items()}}
+
+def _worst(evaluator, axes, scenarios, pts: np.ndarray) -> np.ndarray:
+    """Least minimum clearance over the scenarios at points (k, 2) [m] (batch)."""
+    pts = np.atleast_2d(pts)
+    if len(pts) == 0:
+        return np.zeros(0)
+    values, k = _point_values(axes, scenarios, pts)
+    worst = evaluator.evaluate(values).worst
+    return worst.reshape(len(scenarios), k).min(axis=0)
+
+# --------------------------------------------------------------------------
+# specification
+
+
+def _normaliser(axes):
+    lo = np.array([ax["values"][0] for ax in axes])
+    span = np.array([ax["values"][-1] - ax["values"][0] for ax in axes])
+    return lo, span
+
+def _specification(problem, evaluator, axes, scenarios, common, common_boundary, criteria,
+                   margin, env):
+    """Inner polygon, box, ellipse and their verification (module notes)."""
+    if not common.any():
+        return {"status": "no common safe region on the grid"}
+    lo, span = _normaliser(axes)
+    n1, n2 = common.shape
+    i, j = region.seed(common)
+    start = np.array([i / (n1 - 1), j / (n2 - 1)])
+    lines = [(ln - lo) / span for ln in common_boundary]
+    segments = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines if len(ln) > 1]) \
+        if any(len(ln) > 1 for ln in lines) else np.zeros((0, 2, 2))
+    its = env.boundary_iterations
+    bisect_tol = float(np.max(1.0 / (np.array([n1, n2]) - 1)) / 2 ** its)
+    sag = region.sagitta(lines, np.ones(2))
+    offset = 2 * sag + bisect_tol
+    center = None if env.center is None else (np.asarray(env.center) - lo) / span
+    try:
+        poly, iris_its = region.inner_polygon(segments, start, offset)
+        box_c, box_w = region.largest_box(poly, center)
+        ell_C, ell_d = region.largest_ellipse(poly)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        return {"status": f"no convex inner region found ({exc})"}
+    verify_problem = _verification_problem(problem, criteria, margin)
+
+    def box_points(scale):
+        return _box_perimeter(box_c, box_w * scale, env.verify_points)
+
+    def ellipse_points(scale):
+        u = np.linspace(0, 2 * np.pi, env.verify_points, endpoint=False)
+        return ell_d + np.column_stack([np.cos(u), np.sin(u)]) @ (ell_C * scale).T
+
+    box_check = _verify(verify_problem, evaluator, axes, scenarios, criteria, margin, env,
+                        box_points, lambda s: _box_lattice(box_c, box_w * s), lo, span)
+    ell_check = _verify(verify_problem, evaluator, axes, scenarios, criteria, margin, env,
+                        ellipse_points,
+                        lambda s: _ellipse_lattice(ell_C * s, ell_d), lo, span)
+    box = {"center": lo + span * box_c, "half_width": span * box_w * box_check["scale"]}
+    box["lower"] = box["center"] - box["half_width"]
+    box["upper"] = box["center"] + box["half_width"]
+    shape = np.diag(span) @ ell_C * ell_check["scale"]
+    ellipse = {"center": lo + span * ell_d, "shape": shape}
+    ellipse["half_extent"] = np.sqrt(np.diag(shape @ shape.T))  # along each axis
+    evals, evecs = np.linalg.eigh(shape @ shape.T)
+    ellipse["semi_axes"] = np.sqrt(np.maximum(evals, 0.0))
+    ellipse["axis_directions"] = evecs.T
+    verts = poly.vertices()
+    return {
+        "status": "ok",
+        "box": box, "ellipse": ellipse,
+        "polygon": {"vertices": lo + span * verts if len(verts) else verts,
+                    "offset": offset, "sagitta": sag, "iterations": iris_its,
+                    "seed": lo + span * start},
+        "verification": {"box": box_check, "ellipse": ell_check},
+        "verified": bool(box_check["verified"] and ell_check["verified"]),
+        "worst_clearance": float(min(box_check["worst_clearance"], ell_check["worst_clearance"])),
+    }
+
+def _box_perimeter(c, w, k: int) -> np.ndarray:
+    """``k`` points along a box's perimeter, its four corners included (normalised)."""
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float) * w + c
+    sides = np.linalg.norm(np.diff(corners, axis=0), axis=1)
+    total = sides.sum()
+    if total == 0:
+        return np.tile(c, (k, 1))
+    extra = max(k - 4, 0)
+    counts = np.floor(extra * sides / total).astype(int)
+    counts[np.argsort(-(extra * sides / total - counts))[:extra - counts.sum()]] += 1
+    pts = []
+    for s in range(4):
+        for f in np.arange(counts[s] + 1) / (counts[s] + 1):
+            pts.append(corners[s] + f * (corners[s + 1] - corners[s]))
+    return np.array(pts)
+
+def _box_lattice(c, w) -> np.ndarray:
+    g = np.linspace(-1, 1, INTERIOR_LATTICE)
+    U, V = np.meshgrid(g, g, indexing="ij")
+    return c + np.column_stack([U.ravel(), V.ravel()]) * w
+
+def _ellipse_lattice(C, d) -> np.ndarray:
+    g = np.linspace(-1, 1, INTERIOR_LATTICE)
+    U, V = np.meshgrid(g, g, indexing="ij")
+    u = np.column_stack([U.ravel(), V.ravel()])
+    u = u[np.sum(u * u, axis=1) <= 1.0]
+    return d + u @ C.T
+
+def _verification_problem(problem, criteria, margin):
+    """The problem with the envelope's criteria and margin (for the single-case simulator)."""
+
+    if list(problem.clearance.criteria) == list(criteria) and problem.clearance.margin == margin:
+        return problem
+    data = editable_data(problem)
+    data["clearance"]["criteria"] = list(criteria)
+    data["clearance"]["margin"] = margin
+    return problem_from_dict(data, source=problem.source)
+
+def simulated_worst(problem, values: dict, criteria, margin: float) -> float:
+    """Least minimum clearance [m] over the criteria and separating
+    strap-ons of one case, by the single-case simulator."""
+
+    compiled = compiled_model(problem)
+    traj = integrate(compiled, compiled.model.parameter_vector(values))
+    return history.least_clearance(traj, criteria, margin)
+
+def _verify(problem, evaluator, axes, scenarios, criteria, margin, env, boundary, lattice, lo, span):
+    """Re-simulate a shape's boundary points (single-case simulator) and
+    check a lattice inside it (batch) in every scenario; shrink about the
+    centre until both keep the margin.
+
+    Returns a dict: ``verified``, ``scale`` (1 when not shrunk),
+    ``shrink_steps``, ``worst_clearance`` (boundary, simulator),
+    ``worst_interior_batch``, the points and their clearances.
+    """
+    scale = 1.0
+    history = []
+    for step in range(env.max_shrink + 1):
+        pts = lo + span * np.atleast_2d(boundary(scale))
+        sims = np.array([[simulated_worst(problem, {**_axis_values(axes[0], x),
+                                                     **_axis_values(axes[1], y), **sc},
+                                          criteria, margin)
+                          for sc in scenarios] for x, y in pts])
+        inner = lo + span * np.atleast_2d(lattice(scale))
+        interior = float(np.min(_worst(evaluator, axes, scenarios, inner))) if len(inner) else math.inf
+        worst = float(sims.min())
+        history.append({"scale": scale, "worst_clearance": worst, "worst_interior_batch": interior})
+        if worst >= margin and interior >= margin:
+            return {"verified": True, "scale": scale, "shrink_steps": step,
+                    "worst_clearance": worst, "worst_interior_batch": interior,
+                    "points": pts, "clearance": sims.min(axis=1), "history": history,
+                    "simulations": int(sims.size)}
+        scale *= env.shrink_factor
+    return {"verified": False, "scale": scale / env.shrink_factor, "shrink_steps": env.max_shrink,
+            "worst_clearance": worst, "worst_interior_batch": interior, "points": pts,
+            "clearance": sims.min(axis=1), "history": history, "simulations": int(sims.size)}
+
+def _spec_document(spec: dict | None) -> dict:
+    if spec is None or spec.get("status") != "ok":
+        return {"status": (spec or {}).get("status", "none"), "verified": False}
+    out = {k: spec[k] for k in ("box", "ellipse", "verified", "worst_clearance", "polygon")}
+    out["verification"] = {
+        name: {k: v for k, v in check.items()} for name, check in spec["verification"].items()}
+    for name in ("box", "ellipse"):
+        check = spec["verification"][name]
+        out[name]["verified"] = check["verified"]
+        out[name]["shrunk"] = check["shrink_steps"] > 0
+    return out

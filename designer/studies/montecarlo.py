@@ -1,0 +1,453 @@
+"""``designer.montecarlo``: a design under its tolerances — probability of
+collision with its confidence interval, clearance quantiles, the core
+moment's distribution and the worst cases as replayable problem files.
+
+Method
+------
+1. The samples are drawn from ``[dispersions]``
+   (:mod:`designer.problem.dispersions`): sample ``i``'s values depend only on the
+   seed, the quantity and ``i``.
+2. Every sample is one case of the batch evaluator
+   (:class:`designer.batch.evaluator.BatchEvaluator`, the one symbolic model as
+   compiled fixed-step RK4): the minimum clearance per criterion over the
+   separating strap-ons and the window, when it occurs, and the peak
+   mechanism moment on the core. Its step is chosen once, by step
+   doubling on the first samples, before any block runs, and is the same
+   on every worker; its results for a case do not depend on the other
+   cases of a block. So the results are identical whatever the number of
+   workers or the block size.
+3. Samples run in blocks (:data:`BLOCK`) on the engine
+   (:mod:`designer.studies.engine`): this process on both cores, or Dask workers.
+   Finished blocks are checkpointed; an interrupted run resumes from them.
+4. A sample collides under a criterion when that criterion's clearance of
+   any separating strap-on falls below the margin at any time. The
+   probability of collision comes with its exact (Clopper-Pearson) 95 %
+   interval.
+5. The worst samples are written as problem files (the problem with the
+   sample's values, no ``[dispersions]``) and re-simulated by the
+   single-case simulator with every criterion of the problem; replaying a
+   file with ``designer simulate`` reproduces those clearances exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomlkit
+from scipy import stats
+from tqdm import tqdm
+
+from designer import criteria as clearance
+from designer.batch.evaluator import BatchEvaluator
+from designer.errors import ProblemError
+from designer.problem.load import problem_from_dict
+from designer.problem.paths import editable_data, set_path
+from designer.problem.vehicle import PER_STRAPON_DEFAULTS
+from designer.results.files import atomic_write_text, to_json
+from designer.simulation.run import simulate
+from designer.studies.checkpoint import Checkpoint, fingerprint
+from designer.studies.engine import Engine, run_blocks
+
+BLOCK = 4096
+"""Samples per block (the unit of work, checkpoint and progress)."""
+QUANTILES = (0.001, 0.01, 0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95, 0.99)
+WORST_CASES = 5
+STEP_SAMPLES = 24
+"""Samples the batch step is chosen on (the first ones: the same in every run)."""
+CONFIDENCE = 0.95
+RESERVED = ("dispersions", "scenarios", "design", "envelope")
+"""Sections a worst-case file leaves out (it replays one case)."""
+
+
+@dataclass
+class MonteCarloResult:
+    """A Monte Carlo run.
+
+    Attributes
+    ----------
+    problem : designer.problem.Problem
+    document : dict
+        ``montecarlo.json``.
+    values : dict of ndarray (N,)
+        Dispersed path -> the samples' values.
+    arrays : dict of ndarray (N,)
+        Per sample: ``min_<criterion>`` [m], ``time_<criterion>`` [s],
+        ``first_<criterion>`` [s] (NaN if clear), ``worst`` [m],
+        ``core_moment_peak`` [N m].
+    worst_files : dict
+        File name under ``worst/`` -> its TOML text.
+    """
+
+    problem: object
+    document: dict
+    values: dict
+    arrays: dict
+    worst_files: dict = field(default_factory=dict)
+
+    def json(self) -> str:
+
+        return to_json(self.document)
+
+    def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
+        """Write ``montecarlo.json``, ``samples.csv``, ``worst/*.toml`` and
+        the figures into ``directory``."""
+
+        directory = Path(directory)
+        written = [atomic_write_text(directory / "montecarlo.json", self.json()),
+                   atomic_write_text(directory / "samples.csv", self.samples_csv())]
+        for name, text in self.worst_files.items():
+            written.append(atomic_write_text(directory / "worst" / name, text))
+        if figures:
+            from designer.plots.montecarlo import montecarlo_figures
+
+            written += montecarlo_figures(self, directory)
+        return written
+
+    def samples_csv(self) -> str:
+        """One row per sample: its values and results (10 significant digits;
+        the worst-case files hold exact values)."""
+        crit = self.document["criteria"]
+        paths = list(self.values)
+        cols = ["sample", *paths,
+                *[f"min_clearance_{c}_m" for c in crit], *[f"min_clearance_time_{c}_s" for c in crit],
+                "worst_clearance_m", "collision", "core_moment_peak_Nm"]
+        n = self.document["samples"]
+        table = np.column_stack([np.arange(n), *[self.values[p] for p in paths],
+                                 *[self.arrays[f"min_{c}"] for c in crit],
+                                 *[self.arrays[f"time_{c}"] for c in crit],
+                                 self.arrays["worst"],
+                                 (self.arrays["worst"] < self.document["margin"]).astype(float),
+                                 self.arrays["core_moment_peak"]])
+        lines = [",".join(cols)]
+        fmt = ["%d"] + ["%.10g"] * (table.shape[1] - 3) + ["%d", "%.10g"]
+        for row in table:
+            lines.append(",".join(f % v for f, v in zip(fmt, row)))
+        return "\n".join(lines) + "\n"
+
+def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
+               workers: int | None = None, scheduler: str | None = None, threads: int = 2,
+               checkpoint: str | Path | None = None, progress=None, block: int = BLOCK,
+               worst: int = WORST_CASES, step: float | None = None) -> MonteCarloResult:
+    """Run the problem's ``[dispersions]``.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+    samples, seed : int, optional
+        Default the section's ``samples`` and ``seed``.
+    workers : int, optional
+        Start a local Dask cluster of this many single-threaded workers.
+    scheduler : str, optional
+        Address of a running Dask scheduler.
+    threads : int
+        Cores of a run in this process (no Dask).
+    checkpoint : path, optional
+        Folder of the checkpoint file (``.montecarlo-checkpoint.npz``),
+        removed when the run completes.
+    progress : bool or callable, optional
+        A progress bar (default: when standard error is a terminal), or a
+        callable given the number of samples of each finished block.
+    block : int
+        Samples per block.
+    worst : int
+        Worst samples written out and re-simulated.
+    step : float, optional
+        Batch step [s] (default chosen by step doubling).
+
+    Raises
+    ------
+    ProblemError
+        The problem has no ``[dispersions]`` (or it is invalid).
+    """
+
+    start_time = time.perf_counter()
+    spec = problem.dispersion_spec()
+    if spec is None:
+        raise ProblemError("dispersions", "the problem has no [dispersions] section; a Monte "
+                                          "Carlo run needs one (docs/montecarlo.md)", problem.source)
+    n = int(spec.samples if samples is None else samples)
+    seed = int(spec.seed if seed is None else seed)
+    if n < 1:
+        raise ValueError(f"samples must be >= 1 (got {n})")
+    engine = Engine.choose(workers, scheduler, threads)
+    criteria, skipped = _batch_criteria(problem)
+    data = editable_data(problem)
+    job = {"problem": data, "source": problem.source, "criteria": criteria,
+           "margin": problem.clearance.margin, "seed": seed, "samples": n, "block": int(block),
+           "reduce": _reducible(spec), "threads": engine.threads}
+
+    evaluator = BatchEvaluator(problem, criteria, core_moment=True, threads=engine.threads,
+                               reduce=job["reduce"])
+    if step is None:
+        step = evaluator.choose_step(spec.draw(seed, 0, min(n, STEP_SAMPLES)))
+    evaluator.step = job["step"] = float(step)
+    job["key"] = fingerprint(job)
+    if engine.kind == "local":
+        _EVALUATORS[job["key"]] = evaluator
+    setup = time.perf_counter() - start_time
+
+    blocks = math.ceil(n / block)
+    arrays = _empty_arrays(criteria, n)
+    done = np.zeros(blocks, dtype=bool)
+    store = None
+    if checkpoint is not None:
+        store = Checkpoint(Path(checkpoint) / ".montecarlo-checkpoint.npz", job["key"])
+        loaded = store.load()
+        if loaded is not None:
+            _, saved = loaded
+            done = saved.pop("__done__").astype(bool)
+            arrays.update(saved)
+    resumed = int(done.sum())
+    initial = sum(_block_length(b, block, n) for b in range(blocks) if done[b])
+    bar, tick = _progress(progress, n, initial)
+    run_start = time.perf_counter()
+    try:
+        run_blocks(engine, _block_task, job, blocks,
+                   lambda arrays, b, result: _store_block(arrays, b * block, result),
+                   store, arrays, done,
+                   progress=None if tick is None else (lambda b: tick(_block_length(b, block, n))))
+    finally:
+        if bar is not None:
+            bar.close()
+    run_time = time.perf_counter() - run_start
+    values = spec.draw(seed, 0, n)
+    result = _result(problem, spec, job, arrays, values, skipped, worst)
+    result.document["engine"] = engine.describe()
+    result.document["batch"] = evaluator.describe()
+    result.document["resumed_blocks"] = resumed
+    result.document["timing_s"] = {
+        "setup": setup, "samples": run_time,
+        "samples_per_s": (n - initial) / run_time if run_time > 0 and n > initial else None,
+        "total": time.perf_counter() - start_time}
+    if store is not None:
+        store.remove()
+    return result
+
+# --------------------------------------------------------------------------
+# blocks (run wherever the engine puts them)
+
+_EVALUATORS: dict = {}
+"""Job key -> batch evaluator of this process (built once per worker)."""
+
+
+def _block_task(job: dict, b: int) -> dict:
+    """The results of block ``b`` of a job (a pure function of both)."""
+    ev = _worker_evaluator(job)
+    start, stop = b * job["block"], min(job["samples"], (b + 1) * job["block"])
+    values = ev.problem.dispersion_spec().draw(job["seed"], start, stop)
+    res = ev.evaluate(values, step=job["step"])
+    out = {"core_moment_peak": res.core_moment_peak}
+    for c in job["criteria"]:
+        mins = res.min_clearance[c]
+        col = np.argmin(mins, axis=1)
+        rows = np.arange(len(mins))
+        out[f"min_{c}"] = mins[rows, col]
+        out[f"time_{c}"] = res.min_time[c][rows, col]
+        first = res.first_below[c]
+        out[f"first_{c}"] = np.where(np.all(np.isnan(first), axis=1), np.nan,
+                                     np.nanmin(np.where(np.isnan(first), np.inf, first), axis=1))
+    return out
+
+def _worker_evaluator(job: dict):
+    ev = _EVALUATORS.get(job["key"])
+    if ev is None:
+
+        problem = problem_from_dict(job["problem"], source=job["source"])
+        ev = BatchEvaluator(problem, job["criteria"], core_moment=True, threads=job["threads"],
+                            reduce=job["reduce"], step=job["step"])
+        _EVALUATORS.clear()  # one job at a time per process
+        _EVALUATORS[job["key"]] = ev
+    return ev
+
+def _store_block(arrays: dict, start: int, result: dict) -> None:
+    """Copy a block's results into the run's arrays from sample ``start`` on."""
+    n = len(result["core_moment_peak"])
+    for key, v in result.items():
+        arrays[key][start:start + n] = v
+
+def _block_length(b: int, block: int, n: int) -> int:
+    return max(0, min(n, (b + 1) * block) - b * block)
+
+def _empty_arrays(criteria, n) -> dict:
+    out = {"core_moment_peak": np.full(n, np.nan)}
+    for c in criteria:
+        for k in ("min", "time", "first"):
+            out[f"{k}_{c}"] = np.full(n, np.nan)
+    return out
+
+# --------------------------------------------------------------------------
+# statistics
+
+
+def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Exact two-sided interval of a binomial proportion k/n (Clopper &
+    Pearson 1934): the beta quantiles, 0 below when k = 0, 1 above when k = n."""
+
+    ci = stats.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="exact")
+    return float(ci.low), float(ci.high)
+
+def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloResult:
+    criteria, margin, n = job["criteria"], job["margin"], job["samples"]
+    arrays = {k: v for k, v in arrays.items() if not k.startswith("__")}
+    mins = np.stack([arrays[f"min_{c}"] for c in criteria])
+    arrays["worst"] = worst = mins.min(axis=0)
+    per = {}
+    for c in criteria:
+        k = int(np.sum(arrays[f"min_{c}"] < margin))
+        per[c] = {"collisions": k, "p_collision": k / n, "ci95": list(clopper_pearson(k, n)),
+                  "min_clearance_quantiles": _quantiles(arrays[f"min_{c}"])}
+    k_any = int(np.sum(worst < margin))
+    moment = arrays["core_moment_peak"]
+    doc = {
+        "problem": problem.name,
+        "samples": n,
+        "seed": job["seed"],
+        "criteria": criteria,
+        "margin": margin,
+        "collisions": k_any,
+        "p_collision": k_any / n,
+        "ci95": list(clopper_pearson(k_any, n)),
+        "confidence": CONFIDENCE,
+        "interval": "Clopper-Pearson (exact binomial)",
+        "per_criterion": per,
+        "min_clearance_quantiles": _quantiles(worst),
+        "min_clearance": {"min": float(worst.min()), "mean": float(worst.mean()),
+                          "max": float(worst.max())},
+        "core_moment_peak": {"unit": "N m", "mean": float(moment.mean()), "std": float(moment.std()),
+                             "max": float(moment.max()), "quantiles": _quantiles(moment)},
+        "dispersions": spec.describe()["quantities"],
+        "correlation": spec.describe().get("correlation", []),
+    }
+    if skipped:
+        doc["criteria_not_sampled"] = {
+            c: "no symbolic form for the batch evaluator; evaluated on the worst cases only"
+            for c in skipped}
+    worst_doc, files = _worst_cases(problem, job, values, arrays, n_worst)
+    doc["worst_cases"] = worst_doc
+    return MonteCarloResult(problem, doc, values, arrays, files)
+
+def _quantiles(v: np.ndarray) -> dict:
+    return {f"{q:g}": float(np.quantile(v, q)) for q in QUANTILES}
+
+# --------------------------------------------------------------------------
+# worst cases
+
+
+def worst_case_toml(problem, values: dict, header: str, name: str | None = None) -> str:
+    """The problem with ``values`` (key path -> number) set, as a problem
+    file for ``designer simulate`` (no dispersions, scenarios, design or
+    envelope section), named ``name`` (default the problem's)."""
+
+    data = editable_data(problem)
+    for path, v in values.items():
+        data = set_path(data, path, float(v))
+    for key in RESERVED:
+        data.pop(key, None)
+    if name is not None:
+        data["problem"]["name"] = name
+    doc = tomlkit.document()
+    for line in header.splitlines():
+        doc.add(tomlkit.comment(line))
+    doc.update(data)
+    return tomlkit.dumps(doc)
+
+def _worst_cases(problem, job, values, arrays, k) -> tuple[list, dict]:
+    order = np.argsort(arrays["worst"], kind="stable")[:k]
+    out, files = [], {}
+    for rank, i in enumerate(order, start=1):
+        case = {p: float(v[i]) for p, v in values.items()}
+        name = f"worst-{rank:02d}.toml"
+        header = (f"Monte Carlo worst case {rank} of {problem.name}: sample {int(i)} of "
+                  f"{job['samples']}, seed {job['seed']}.\n"
+                  f"Replay: designer simulate worst/{name}")
+        text = worst_case_toml(problem, case, header, name=f"{problem.name}-worst-{rank:02d}")
+        replay = problem_from_dict(tomllib.loads(text), source=name)
+        summary = simulate(replay).summary
+        sim = {}
+        for entry in summary["strapons"]:
+            if entry["separating"]:
+                for c, v in entry["min_clearance"].items():
+                    sim[c] = min(sim.get(c, math.inf), v)
+        contacts = [dict(e["contact"], strapon=e["number"]) for e in summary["strapons"]
+                    if e["separating"] and e["contact"]]
+        out.append({"sample": int(i), "file": f"worst/{name}", "values": case,
+                    "batch_min_clearance": float(arrays["worst"][i]),
+                    "batch_min_clearance_per_criterion":
+                        {c: float(arrays[f"min_{c}"][i]) for c in job["criteria"]},
+                    "simulated_min_clearance": sim,
+                    "outcome": summary["outcome"],
+                    "contact": min(contacts, key=lambda c: c["time"]) if contacts else None,
+                    "core_moment_peak_sim": summary["core"]["peak_disturbance_moment_magnitude"]})
+        files[name] = text
+    return out, files
+
+# --------------------------------------------------------------------------
+# helpers
+
+
+def _batch_criteria(problem) -> tuple[list, list]:
+    """Criteria the batch can sample (symbolic ones) and the others."""
+
+    ok, skipped = [], []
+    for name in problem.clearance.criteria:
+        module = clearance.criterion(name)
+        (ok if hasattr(module, "build") and not hasattr(module, "values") else skipped).append(name)
+    if not ok:
+        raise ProblemError("clearance.criteria", "a Monte Carlo run needs at least one of zone, "
+                                                 "tips, projection", problem.source)
+    return ok, skipped
+
+def _reducible(spec) -> bool:
+    """Whether the batch may use the ring's symmetry: only when no
+    dispersion can make the strap-ons differ or the core rotate (then every
+    block decides alike)."""
+
+    prefixes = tuple(f"strapons.{k}." for k in PER_STRAPON_DEFAULTS) + ("core.rates.",
+                                                                        "core.attitude_table.")
+    return not any(q.path.startswith(prefixes) for q in spec.quantities)
+
+def _progress(progress, total, initial):
+    if callable(progress):
+        return None, progress
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if not progress:
+        return None, None
+
+    bar = tqdm(total=total, initial=initial, unit="sample", unit_scale=True,
+               desc="Monte Carlo", file=sys.stderr, leave=False)
+    return bar, bar.update
+
+def print_montecarlo(doc: dict, out: Path) -> None:
+    """Terminal summary of ``montecarlo.json``."""
+    lo, hi = doc["ci95"]
+    print(f"{doc['problem']}: {doc['samples']} samples (seed {doc['seed']}), criteria "
+          f"{', '.join(doc['criteria'])}, margin {doc['margin']:g} m")
+    print(f"  P(collision) = {doc['p_collision']:.4g}  ({doc['collisions']} of {doc['samples']}); "
+          f"95 % interval [{lo:.3g}, {hi:.3g}]")
+    for c, v in doc["per_criterion"].items():
+        print(f"    {c:<11} {v['collisions']:>7} collisions, 95 % [{v['ci95'][0]:.3g}, "
+              f"{v['ci95'][1]:.3g}]")
+    q = doc["min_clearance_quantiles"]
+    print("  min clearance quantiles [m]: " + ", ".join(f"{k}: {q[k]:.4f}" for k in
+                                                        ("0.001", "0.01", "0.5", "0.99") if k in q))
+    m = doc["core_moment_peak"]
+    print(f"  peak core moment: mean {m['mean']:.4g} N m, 99 % {m['quantiles']['0.99']:.4g} N m, "
+          f"max {m['max']:.4g} N m")
+    for w in doc["worst_cases"][:3]:
+        sim = ", ".join(f"{c} {v:.4f}" for c, v in w["simulated_min_clearance"].items())
+        print(f"  worst sample {w['sample']}: {sim} m ({w['outcome']}) -> {w['file']}")
+    t = doc["timing_s"]
+    rate = f"{t['samples_per_s']:.0f} samples/s" if t.get("samples_per_s") else ""
+    print(f"  engine {doc['engine']['kind']}, batch step {doc['batch']['max_step_s']:g} s; "
+          f"{t['total']:.1f} s total ({rate})")
+    print(f"  written to {out}/")
+
+__all__ = ["MonteCarloResult", "clopper_pearson", "montecarlo", "print_montecarlo",
+           "worst_case_toml"]
