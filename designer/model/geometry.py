@@ -7,6 +7,7 @@ symbolic parameters, validation with the problem's numbers.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -51,3 +52,25 @@ def spring_attachments(x_strapon, R_CB_strapon, x_core, R_CB_core, azimuth, core
     alpha = x_strapon + ca.mtimes(R_CB_strapon, _vec(strapon_point))
     beta = x_core + ca.mtimes(R_CB_core, ca.mtimes(rot_x(azimuth), _vec(core_point)))
     return alpha, beta
+
+
+@dataclass(frozen=True)
+class BodyDimensions:
+    """Sizes of the core and of the (identical) strap-ons [m] at one
+    parameter vector: what the figures draw, so that a run with
+    ``values={"strapons.diameter": ...}`` draws the bodies it simulated."""
+
+    core_diameter: float
+    core_forward_length: float
+    core_aft_length: float
+    strapon_diameter: float
+    strapon_forward_length: float
+    strapon_aft_length: float
+
+
+def body_dimensions(model, p) -> BodyDimensions:
+    """The :class:`BodyDimensions` of parameter vector ``p`` of ``model``
+    (a :class:`designer.model.dynamics.SeparationModel`)."""
+    return BodyDimensions(**{f"{body}_{size}": model.value(p, f"{section}.{size}")
+                             for body, section in (("core", "core"), ("strapon", "strapons"))
+                             for size in ("diameter", "forward_length", "aft_length")})

@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon, Rectangle
 
+from designer.model.geometry import body_dimensions
 from designer.plots.figure import show_or_save
 
 
@@ -23,7 +24,8 @@ def plot_snapshots(result, *, filename=None, count: int = 6):
     (radial, axial) plane of the core [m]."""
     problem = result.problem
     hist = result.clearances["zone"]
-    s = problem.strapons
+    traj = result.trajectory_solution
+    size = body_dimensions(traj.model, traj.p)  # the bodies simulated, not the file's
     j = problem.separating[0]
     t = hist.times
     end = result.summary["strapons"][j - 1]["contact"]
@@ -31,15 +33,15 @@ def plot_snapshots(result, *, filename=None, count: int = 6):
     picks = np.linspace(0, t_last, count)
     idx = [int(np.argmin(np.abs(t - tp))) for tp in picks]
     fig, ax = plt.subplots(figsize=(5, 7))
-    D = problem.core.diameter
-    h_lo = -min(problem.core.aft_length, s.aft_length + 2)
-    h_hi = min(problem.core.forward_length, s.forward_length + 2)
+    D = size.core_diameter
+    h_lo = -min(size.core_aft_length, size.strapon_aft_length + 2)
+    h_hi = min(size.core_forward_length, size.strapon_forward_length + 2)
     ax.add_patch(Rectangle((-D / 2, h_lo), D, h_hi - h_lo, color="0.7", label="core"))
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(idx)))
     extent = []
     for k, col in zip(idx, colors):
         pts = _outline(hist.aux["r"][k, j - 1], hist.aux["h"][k, j - 1], hist.aux["theta3"][k, j - 1],
-                       s.forward_length, s.aft_length, s.diameter)
+                       size.strapon_forward_length, size.strapon_aft_length, size.strapon_diameter)
         extent.append(pts)
         ax.add_patch(Polygon(pts, closed=True, fill=False, ec=col, lw=1.5, label=f"t = {t[k]:.2f} s"))
     extent = np.concatenate(extent)
