@@ -99,19 +99,26 @@ def test_ring_azimuth_does_not_change_motion_in_S_frames():
                                   "config-a-example1-case3", "config-a-springs",
                                   "config-a-black-box"])
 def test_self_convergence(name):
-    """The default simulation's positions agree with the same run at a
-    1000x tighter tolerance to 1e-6 m (the accuracy the product promises),
-    and the error it reports bounds the true difference."""
+    """The default simulation's positions agree with a reference run at a
+    1e5 times tighter tolerance to 1e-6 m (the accuracy the product
+    promises), and the error bound ``simulate`` reports is earned: it bounds
+    the true error of the trajectory it returns (the run at RTOL/100, whose
+    error is measured here against the reference), and it is the default
+    run's error to within a factor of 2 (it is |default - RTOL/100|, and the
+    RTOL/100 run is 10-100 times closer to the reference: measured
+    4.4e-9 vs 2.9e-11 m on Example 1 case 1), not a loose over-estimate."""
     from designer.simulation.trajectory import RTOL, compiled_model, integrate
 
     p = designer.load_problem(PROBLEMS / f"{name}.toml")
     cm = compiled_model(p)
-    default = integrate(cm, cm.model.p_nominal, RTOL)
-    tight = integrate(cm, cm.model.p_nominal, RTOL / 1000)
-    err = np.abs(sample_positions(default) - sample_positions(tight)).max()
-    assert err <= 1e-6
-    reported = designer.simulate(p).summary["integration"]["position_error_estimate_m"]
-    assert reported <= 1e-6
+    reference = sample_positions(integrate(cm, cm.model.p_nominal, RTOL / 1e5))
+    default_error = np.abs(sample_positions(integrate(cm, cm.model.p_nominal, RTOL)) - reference).max()
+    assert default_error <= 1e-6
+    result = designer.simulate(p)
+    returned_error = np.abs(sample_positions(result.trajectory_solution) - reference).max()
+    reported = result.summary["integration"]["position_error_estimate_m"]
+    assert returned_error <= reported
+    assert 0.5 * default_error <= reported <= 2.0 * default_error
 
 
 @pytest.mark.parametrize("name", ["config-a-example1-case1", "config-a-springs",
