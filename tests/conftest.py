@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 import pytest
 import tomlkit
 
@@ -19,6 +20,17 @@ def problem_dict(name: str) -> dict:
     """A bundled problem file as a dict."""
     with open(PROBLEMS / f"{name}.toml", "rb") as fh:
         return tomllib.load(fh)
+
+
+def assert_figure(path: Path) -> None:
+    """``path`` is a PNG image that draws something: it decodes, and it has
+    more than the background colour (a blank or truncated file fails)."""
+    import matplotlib.image
+
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and min(image.shape[:2]) >= 200, image.shape
+    colours = np.unique(image.reshape(-1, image.shape[2]), axis=0)
+    assert len(colours) > 10, f"{path.name} is nearly blank ({len(colours)} colours)"
 
 
 def to_toml(data: dict) -> str:

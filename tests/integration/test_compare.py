@@ -13,7 +13,7 @@ import pytest
 import designer
 from designer.simulation.trajectory import compiled_model, schedule
 from designer.studies import compare as comparison
-from tests.conftest import PROBLEMS, variant
+from tests.conftest import PROBLEMS, assert_figure, variant
 
 DESIGN_TOML = PROBLEMS.parent / "results" / "config-a-thruster-design" / "design.toml"
 MIXED = ["config-a-black-box", "config-a-springs", "config-a-example1-case1"]
@@ -258,9 +258,10 @@ def test_cli_compare_writes_the_files(tmp_path, capsys):
     files = [str(PROBLEMS / "config-a-example1-case2.toml"), str(PROBLEMS / "config-a-black-box.toml")]
     assert main(["compare", *files, "--out", str(out)]) == 0
     assert f"written to {out}/" in capsys.readouterr().out
-    for name in ("comparison.csv", "comparison.md", "comparison.json",
-                 "comparison_clearance.png", "comparison_core_moment.png"):
+    for name in ("comparison.csv", "comparison.md", "comparison.json"):
         assert (out / name).stat().st_size > 0
+    for name in ("comparison_clearance.png", "comparison_core_moment.png"):
+        assert_figure(out / name)
     doc = json.loads((out / "comparison.json").read_text())
     contact = doc["designs"][0]["scenarios"][0]["contact"]
     s = designer.simulate(designer.load_problem(files[0])).summary

@@ -15,7 +15,7 @@ import designer
 from designer.batch.evaluator import BatchEvaluator
 from designer.cli import main
 from designer.studies import region
-from tests.conftest import problem_dict
+from tests.conftest import assert_figure, problem_dict
 
 envelope_module = importlib.import_module("designer.studies.envelope")
 
@@ -195,9 +195,9 @@ def test_cli_envelope_writes_outputs(toml_file, tmp_path, capsys):
     assert main(["envelope", path, "--out", str(out), "--no-progress", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["specification"]["verified"] is True
-    for name in ("envelope.json", "envelope.png", "envelope_fields.png", "envelope_regions.png",
-                 "envelope_verification.png"):
-        assert (out / name).exists()
+    assert json.loads((out / "envelope.json").read_text()) == doc
+    for name in ("envelope.png", "envelope_fields.png", "envelope_regions.png", "envelope_verification.png"):
+        assert_figure(out / name)
 
 
 def test_cli_invalid_envelope_exits_2(toml_file, tmp_path, capsys):

@@ -18,7 +18,7 @@ from designer.problem import dispersions
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data
 from designer.studies.montecarlo import clopper_pearson
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, assert_figure
 
 MC = PROBLEMS / "config-a-thruster-montecarlo.toml"
 
@@ -246,7 +246,7 @@ def test_cli_run_and_worst_case_replays_exactly(tmp_path):
     assert doc["samples"] == 300 and doc["seed"] == 4
     lines = (out / "samples.csv").read_text().splitlines()
     assert len(lines) == 301
-    assert (out / "montecarlo_clearance.png").exists()
+    assert_figure(out / "montecarlo_clearance.png")
     w = doc["worst_cases"][0]
     replay = tmp_path / "replay"
     assert main(["simulate", str(out / w["file"]), "--out", str(replay), "--no-figures"]) == 0

@@ -271,7 +271,9 @@ def test_comparison_csv_without_markdown(tmp_path):
 def test_cli(tmp_path, capsys):
     folder = _copy("config-a-example2", tmp_path / "envelope")
     assert main(["report", str(folder)]) == 0
-    assert (folder / "report.html").stat().st_size > 100_000
+    page = (folder / "report.html").read_text()
+    figures = sorted(folder.glob("*.png"))
+    assert figures and page.count("data:image/png;base64,") >= len(figures)  # every figure embedded
     assert "report.html" in capsys.readouterr().out
 
 

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, assert_figure
 
 EXPECTED = {1: None, 2: ("aft", "aft-inner-edge"), 3: ("nose", "nose-inner-edge")}
 
@@ -108,7 +108,7 @@ def test_simulate_command_writes_outputs(tmp_path):
                        "v1", "v2", "v3", "w1", "w2", "w3"]
     assert len(rows) - 1 == 301 * 3  # 0..1.5 s every 5 ms, core + 2 strap-ons
     for name in ("clearance.png", "zone.png", "snapshots.png"):
-        assert (out / name).stat().st_size > 10_000
+        assert_figure(out / name)
     assert not list(out.glob(".*tmp"))  # no temporary files left behind
 
 

@@ -416,13 +416,21 @@ def test_symbolic_entry_points():
 
 
 def test_plot(tmp_path):
-    """The figure is written for a limited and an unlimited history."""
+    """The figure draws the history it is given: ζ(t) of every separating
+    strap-on in degrees, the minimum marked where the history puts it; an
+    unlimited history (core too short to reach) says so instead of a curve."""
     from designer.plots.excursion import plot_excursion
 
     hist = ex.excursion_history(_simulation("config-a-example1-case1").trajectory_solution)
-    path = plot_excursion(hist, filename=tmp_path / "excursion.png")
-    assert path.stat().st_size > 20_000
+    fig = plot_excursion(hist)
+    lines = fig.axes[0].get_lines()
+    z1 = np.degrees(hist["zeta"][:, 0])
+    assert np.allclose(lines[0].get_xdata(), hist["times"]) and np.allclose(lines[0].get_ydata(), z1)
+    entry = hist["strapons"][hist["min_strapon"]]
+    marks = [ln for ln in lines if ln.get_marker() == "o"]
+    assert any(ln.get_xdata()[0] == entry["min_time"]
+               and ln.get_ydata()[0] == pytest.approx(math.degrees(entry["min"]), abs=1e-12) for ln in marks)
+    assert plot_excursion(hist, filename=tmp_path / "excursion.png") == tmp_path / "excursion.png"
     short = _simulation("config-a-example1-case1", {"core.forward_length": 0.3, "core.aft_length": 0.3})
-    path = plot_excursion(ex.excursion_history(short.trajectory_solution),
-                          filename=tmp_path / "unlimited.png")
-    assert path.stat().st_size > 10_000
+    fig = plot_excursion(ex.excursion_history(short.trajectory_solution))
+    assert "unlimited excursion throughout" in [t.get_text() for t in fig.axes[0].texts]
