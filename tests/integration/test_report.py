@@ -17,8 +17,7 @@ import pytest
 import designer
 from designer.cli import main
 from designer.reports.html import markdown_to_html
-
-RESULTS = Path(__file__).resolve().parents[2] / "results"
+from tests.conftest import PROBLEMS
 
 MONTECARLO = {
     "problem": "config-a-example1-case1",
@@ -104,10 +103,25 @@ def _parse(path: Path) -> _Page:
     return page
 
 
-def _copy(name: str, dest: Path) -> Path:
-    shutil.copytree(RESULTS / name, dest, dirs_exist_ok=True,
-                    ignore=shutil.ignore_patterns("report.html"))
-    return dest
+@pytest.fixture(scope="session")
+def results(tmp_path_factory) -> Path:
+    """Results folders made by the commands in this run (not the committed
+    ``results/``, which a stale commit would let drift from the code)."""
+    root = tmp_path_factory.mktemp("results")
+    for command, name in (("simulate", "config-a-example1-case1"), ("simulate", "config-a-example1-case2"),
+                          ("solve", "config-a-thruster-design"), ("envelope", "config-a-example2")):
+        extra = ["--no-progress"] if command != "simulate" else []
+        assert main([command, str(PROBLEMS / f"{name}.toml"), "--out", str(root / name), *extra]) in (0, 1)
+    return root
+
+
+@pytest.fixture
+def copy(results):
+    """``copy(name, dest)``: a fresh copy of a results folder of this run."""
+    def copy_folder(name: str, dest: Path) -> Path:
+        shutil.copytree(results / name, dest, dirs_exist_ok=True)
+        return dest
+    return copy_folder
 
 
 def _self_contained(page: _Page) -> None:
@@ -135,8 +149,8 @@ def _figure_count(folder: Path) -> int:
     return sum(1 for p in folder.iterdir() if p.suffix in (".png", ".gif"))
 
 
-def test_simulation_with_collision(tmp_path):
-    folder = _copy("config-a-example1-case2", tmp_path / "case2")
+def test_simulation_with_collision(tmp_path, copy):
+    folder = copy("config-a-example1-case2", tmp_path / "case2")
     summary = json.loads((folder / "summary.json").read_text())
     path = designer.report(folder)
     assert path == folder / "report.html"
@@ -156,14 +170,14 @@ def test_simulation_with_collision(tmp_path):
     assert "could not be summarised" not in text
 
 
-def test_clear_simulation_names_its_least_clearance(tmp_path):
-    folder = _copy("config-a-example1-case1", tmp_path / "case1")
+def test_clear_simulation_names_its_least_clearance(tmp_path, copy):
+    folder = copy("config-a-example1-case1", tmp_path / "case1")
     text = _parse(designer.report(folder)).plain
     assert "CLEAR: least clearance 0.0417 m (projection criterion" in text
 
 
-def test_design(tmp_path):
-    folder = _copy("config-a-thruster-design", tmp_path / "design")
+def test_design(tmp_path, copy):
+    folder = copy("config-a-thruster-design", tmp_path / "design")
     doc = json.loads((folder / "design.json").read_text())
     page = _parse(designer.report(folder))
     _self_contained(page)
@@ -176,8 +190,8 @@ def test_design(tmp_path):
         assert path in text and f"{value:.6g}" in text
 
 
-def test_envelope(tmp_path):
-    folder = _copy("config-a-example2", tmp_path / "envelope")
+def test_envelope(tmp_path, copy):
+    folder = copy("config-a-example2", tmp_path / "envelope")
     spec = json.loads((folder / "envelope.json").read_text())["specification"]
     page = _parse(designer.report(folder))
     _self_contained(page)
@@ -191,13 +205,13 @@ def test_envelope(tmp_path):
     assert "Radial velocity increment Δv2 (m/s)" in text
 
 
-def test_every_kind_in_one_folder(tmp_path):
+def test_every_kind_in_one_folder(tmp_path, copy):
     """A simulation folder that also holds a Monte Carlo run (with a figure
     of its own and a worst case) and a comparison."""
-    folder = _copy("config-a-example1-case1", tmp_path / "mixed")
+    folder = copy("config-a-example1-case1", tmp_path / "mixed")
     (folder / "montecarlo.json").write_text(json.dumps(MONTECARLO))
     (folder / "worst").mkdir()
-    shutil.copy(RESULTS / "config-a-thruster-design" / "design.toml",
+    shutil.copy(PROBLEMS / "config-a-thruster-design.toml",
                 folder / "worst" / "sample-4711.toml")
     shutil.copy(folder / "zone.png", folder / "montecarlo_histogram.png")
     (folder / "comparison.md").write_text(COMPARISON_MD)
@@ -268,8 +282,8 @@ def test_comparison_csv_without_markdown(tmp_path):
     assert "Comparison design impulse_Ns start 27000 optimum 22922 Files" in page.plain
 
 
-def test_cli(tmp_path, capsys):
-    folder = _copy("config-a-example2", tmp_path / "envelope")
+def test_cli(tmp_path, capsys, copy):
+    folder = copy("config-a-example2", tmp_path / "envelope")
     assert main(["report", str(folder)]) == 0
     page = (folder / "report.html").read_text()
     figures = sorted(folder.glob("*.png"))
@@ -277,8 +291,8 @@ def test_cli(tmp_path, capsys):
     assert "report.html" in capsys.readouterr().out
 
 
-def test_empty_folder_fails_and_writes_nothing(tmp_path, capsys):
-    (tmp_path / "figure.png").write_bytes((RESULTS / "config-a-example2" / "envelope.png").read_bytes())
+def test_empty_folder_fails_and_writes_nothing(tmp_path, capsys, results):
+    (tmp_path / "figure.png").write_bytes((results / "config-a-example2" / "envelope.png").read_bytes())
     before = sorted(tmp_path.iterdir())
     assert main(["report", str(tmp_path)]) != 0
     assert "no result of designer" in capsys.readouterr().err
