@@ -3,8 +3,8 @@ results folder.
 
 The page summarises whatever results of this tool the folder holds — a
 simulation (``summary.json``), a design (``design.json``, ``design.toml``),
-an envelope (``envelope.json``), a comparison (``comparison.md``,
-``.csv``, ``.json``) or a Monte Carlo run (``montecarlo.json``, ``worst/``)
+an envelope (``envelope.json``), a comparison (``comparison.json``,
+or ``.csv``) or a Monte Carlo run (``montecarlo.json``, ``worst/``)
 — one section per kind: a headline verdict, the key numbers as small
 tables (units in the headers) and every figure of the folder embedded as a
 base64 data URI. Nothing on the page points outside it (no scripts, fonts,
@@ -26,14 +26,19 @@ import csv
 import html
 import json
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import datetime
+from datetime import datetime, timezone
 from pathlib import Path
 
+import jinja2
+import markupsafe
+
 from designer.results.files import atomic_write_text
+from designer.studies import compare
 from designer.version import __version__
 
 REPORT_NAME = "report.html"
@@ -68,36 +73,6 @@ their file name in words."""
 
 _OBJECTIVE_UNITS = {"total_impulse": "N s", "core_moment_peak": "N m", "core_moment_rms": "N m",
                     "spring_energy": "J", "max_min_clearance": "m"}
-
-_CSS = """
-body { font-family: Helvetica, Arial, sans-serif; font-size: 14px; line-height: 1.4;
-       color: #111; max-width: 1100px; margin: 0 auto; padding: 1em 1.5em; }
-h1 { font-size: 1.7em; margin-bottom: 0.2em; }
-h2 { font-size: 1.35em; border-bottom: 2px solid #444; padding-bottom: 0.15em; margin-top: 1.8em; }
-h3 { font-size: 1.05em; margin: 1.2em 0 0.4em; }
-code, pre { font-family: "DejaVu Sans Mono", Consolas, monospace; font-size: 0.92em; }
-pre { background: #f5f5f5; border: 1px solid #ddd; padding: 0.6em; overflow-x: auto; }
-.meta, .description { color: #333; margin: 0.2em 0; }
-nav a { margin-right: 1em; }
-.verdict { font-size: 1.1em; padding: 0.5em 0.8em; border: 2px solid #666; border-left-width: 8px; }
-.verdict.good { border-color: #2e7d32; background: #edf7ed; }
-.verdict.bad { border-color: #c62828; background: #fdecea; }
-.warning { color: #8a4b00; font-style: italic; }
-table { border-collapse: collapse; margin: 0.4em 0 0.8em; }
-th, td { border: 1px solid #bbb; padding: 0.2em 0.55em; text-align: left; vertical-align: top; }
-th { background: #eee; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-figure { margin: 1em 0; page-break-inside: avoid; break-inside: avoid; }
-figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
-figcaption { font-size: 0.92em; color: #333; }
-@media print {
-  body { max-width: none; font-size: 11pt; }
-  nav { display: none; }
-  section { page-break-before: always; break-before: page; }
-  .verdict.good, .verdict.bad { background: none; }
-}
-"""
-
 
 class _Html(str):
     """Text that is already HTML: inserted as is, never escaped again."""
@@ -584,98 +559,13 @@ def _envelope(folder: Path, doc: dict) -> list[str]:
 
 # --- comparison --------------------------------------------------------------------------------
 
-_INLINE = [(re.compile(r"`([^`]+)`"), r"<code>\1</code>"),
-           (re.compile(r"\*\*([^*]+)\*\*"), r"<strong>\1</strong>")]
+_CODE = re.compile(r"`([^`]+)`")
+
 
 def _inline(text: str) -> _Html:
-    """Escaped text with markdown's `code` and **bold** rendered."""
-    out = html.escape(text)
-    for pattern, repl in _INLINE:
-        out = pattern.sub(repl, out)
-    return _Html(out)
+    """Escaped text with `code` spans (the comparison's design names) rendered."""
+    return _Html(_CODE.sub(r"<code>\1</code>", html.escape(text)))
 
-def _split_row(line: str) -> list[str]:
-    """Cells of a markdown pipe-table row (``\\|`` is a literal bar)."""
-    line = line.strip()
-    line = line.removeprefix("|")
-    if line.endswith("|") and not line.endswith("\\|"):
-        line = line[:-1]
-    cells = re.split(r"(?<!\\)\|", line)
-    return [c.strip().replace("\\|", "|") for c in cells]
-
-_SEPARATOR = re.compile(r"^\s*\|?\s*:?-+:?\s*(\|\s*:?-+:?\s*)*\|?\s*$")
-
-
-def _alignment(cell: str) -> str:
-    if cell.startswith(":") and cell.endswith(":"):
-        return "center"
-    return "right" if cell.endswith(":") else "left" if cell.startswith(":") else ""
-
-def _markdown_table(lines: list[str]) -> str:
-    """HTML of a pipe table: header row, separator row, rows."""
-    headers = [_inline(c) for c in _split_row(lines[0])]
-    align = [_alignment(c) for c in _split_row(lines[1])]
-    rows = []
-    for line in lines[2:]:
-        cells = [_inline(c) for c in _split_row(line)]
-        rows.append((cells + [_Html("")] * len(headers))[:len(headers)])
-    return _table(headers, rows, align if any(align) else None)
-
-def markdown_to_html(text: str) -> str:
-    """HTML of the markdown a comparison writes: pipe tables, ``#``
-    headings, ``-`` lists and paragraphs (other syntax is shown as text).
-
-    Parameters
-    ----------
-    text : str
-        Markdown text.
-
-    Returns
-    -------
-    str
-        HTML fragment, every piece of text escaped.
-    """
-    lines = text.splitlines()
-    out: list[str] = []
-    paragraph: list[str] = []
-    items: list[str] = []
-
-    def flush():
-        if paragraph:
-            out.append(f"<p>{_inline(' '.join(paragraph))}</p>")
-            paragraph.clear()
-        if items:
-            out.append("<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in items) + "</ul>")
-            items.clear()
-
-    i = 0
-    while i < len(lines):
-        line = lines[i].strip()
-        if "|" in line and i + 1 < len(lines) and _SEPARATOR.match(lines[i + 1]) \
-                and "-" in lines[i + 1]:
-            flush()
-            j = i + 2
-            while j < len(lines) and "|" in lines[j] and lines[j].strip():
-                j += 1
-            out.append(_markdown_table(lines[i:j]))
-            i = j
-            continue
-        if not line:
-            flush()
-        elif line.startswith("#"):
-            flush()
-            out.append(_h3(line.lstrip("#").strip()))
-        elif line[:2] in ("- ", "* "):
-            if paragraph:
-                flush()
-            items.append(line[2:].strip())
-        else:
-            if items:
-                flush()
-            paragraph.append(line)
-        i += 1
-    flush()
-    return "".join(out)
 
 def _csv_table(path: Path) -> str:
     """HTML table of a CSV file (first row the header)."""
@@ -684,18 +574,26 @@ def _csv_table(path: Path) -> str:
     return _table(rows[0], rows[1:]) if rows else ""
 
 def _comparison(folder: Path, doc: dict) -> list[str]:
-    """Body of the comparison section (``comparison.md``, or
-    ``comparison.csv`` when there is no markdown)."""
+    """Body of the comparison section: the table and robustness margins of
+    ``comparison.json``, rendered by the same functions that write
+    ``comparison.md`` (or ``comparison.csv`` alone when the document has no
+    scenarios)."""
     designs = [d for d in doc.get("designs") or [] if isinstance(d, dict)]
     names = [str(d["name"]) for d in designs if d.get("name")]
     head = [_verdict(f"{len(designs)} designs compared" + (": " + ", ".join(names) if names else ""),
                      None)] if designs else []
-    md, table = folder / "comparison.md", folder / "comparison.csv"
-    if md.is_file():
-        return head + [markdown_to_html(md.read_text(encoding="utf-8"))]
+    if designs and all(isinstance(d.get("scenarios"), list) for d in designs):
+        criteria = list(doc.get("criteria") or [])
+        header = [_inline(h) for h in compare.markdown_header(criteria)]
+        rows = [[_inline(c) for c in compare.markdown_cells(criteria, row)]
+                for row in compare.table_rows(doc)]
+        margins = "".join(f"<li>{_inline(compare.robustness_text(d))}</li>" for d in designs)
+        return head + [_table(header, rows), _h3("Robustness margin"), f"<ul>{margins}</ul>"]
+    table = folder / "comparison.csv"
     if table.is_file():
         return head + [_csv_table(table)]
-    return head + [_p("No comparison.md or comparison.csv to show.", "warning")]
+    return head + [_p("No comparison table to show.", "warning")]
+
 
 # --- Monte Carlo -------------------------------------------------------------------------------
 
@@ -876,19 +774,25 @@ def _title(folder: Path, docs: list[dict]) -> str:
     names = list(dict.fromkeys(str(d["problem"]) for d in docs if d.get("problem")))
     return ", ".join(names) or folder.resolve().name
 
-def _header(folder: Path, title: str, docs: list[dict], links: list[tuple[str, str]]) -> str:
-    """Problem name, description, folder, time, version and contents."""
+def _description(folder: Path, docs: list[dict]) -> str | None:
+    """The problem's description, from a document or the folder's TOML."""
+    return next((d["description"] for d in docs
+                 if isinstance(d.get("description"), str) and d["description"].strip()),
+                None) or _toml_description(folder)
 
-    description = next((d["description"] for d in docs
-                        if isinstance(d.get("description"), str) and d["description"].strip()),
-                       None) or _toml_description(folder)
-    when = datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
-    nav = " ".join(f'<a href="#{key}">{_e(t)}</a>' for key, t in links)
-    return (f"<header><h1>{_e(title)}</h1>"
-            + (_p(description, "description") if description else "")
-            + _p(_Html(f"Results folder <code>{_e(folder)}</code>; generated {_e(when)} by designer "
-                       f"{_e(__version__)}"), "meta")
-            + f"<nav>{nav}</nav></header>")
+
+def _generated_on() -> str:
+    """Today's date, or that of ``SOURCE_DATE_EPOCH`` (the reproducible-builds
+    convention), so that regenerated bundled reports do not drift."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    when = datetime.fromtimestamp(int(epoch), timezone.utc) if epoch else datetime.now(timezone.utc)
+    return when.strftime("%Y-%m-%d")
+
+
+_TEMPLATES = jinja2.Environment(loader=jinja2.PackageLoader("designer.reports", "."),
+                                autoescape=True, keep_trailing_newline=True,
+                                undefined=jinja2.StrictUndefined)
+
 
 def render(folder: str | Path, *, skip: Path | None = None) -> str:
     """The HTML page of a results folder.
@@ -928,12 +832,11 @@ def render(folder: str | Path, *, skip: Path | None = None) -> str:
     sections.append(_files_section(folder, (skip or folder / REPORT_NAME).resolve()))
     links = ([(k.key, k.title) for k in kinds] + ([("figures", "Other figures")] if other else [])
              + [("files", "Files")])
-    title = _title(folder, docs)
-    head = _header(folder, title, docs, links)
-    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-            "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-            f"<title>designer report: {_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
-            f"{head}\n<main>\n" + "\n".join(sections) + "\n</main>\n</body>\n</html>\n")
+    css = (Path(__file__).parent / "report.css").read_text(encoding="utf-8")
+    return _TEMPLATES.get_template("page.html.j2").render(
+        title=_title(folder, docs), description=_description(folder, docs), folder=str(folder),
+        generated=_generated_on(), version=__version__, links=links, css=markupsafe.Markup(css),
+        sections=[markupsafe.Markup(s) for s in sections])
 
 def report(folder: str | Path, out: str | Path | None = None) -> Path:
     """Write the self-contained HTML page of a results folder.

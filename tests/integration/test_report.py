@@ -16,7 +16,7 @@ import pytest
 
 import designer
 from designer.cli import main
-from designer.reports.html import markdown_to_html
+from designer.studies import compare
 from tests.conftest import PROBLEMS
 
 MONTECARLO = {
@@ -44,15 +44,6 @@ MONTECARLO = {
     "a_key_of_a_later_version": {"nested": [1, 2, 3]},
 }
 
-COMPARISON_MD = """\
-| design | impulse (N s) | zone min (m) | verified |
-|:---|---:|---:|:---:|
-| `config-a-thruster-design` | 22922 | 0.0500 | yes |
-| example 1 case 1 \\| start | 27000 | 0.0442 | no |
-
-The optimum saves 15 % of the impulse <against> the starting design.
-Both keep every scenario clear.
-"""
 
 
 _VOID = {"meta", "img", "br", "hr", "link", "input", "wbr", "source"}
@@ -112,6 +103,8 @@ def results(tmp_path_factory) -> Path:
                           ("solve", "config-a-thruster-design"), ("envelope", "config-a-example2")):
         extra = ["--no-progress"] if command != "simulate" else []
         assert main([command, str(PROBLEMS / f"{name}.toml"), "--out", str(root / name), *extra]) in (0, 1)
+    assert main(["compare", str(PROBLEMS / "config-a-example1-case2.toml"),
+                 str(PROBLEMS / "config-a-thruster-design.toml"), "--out", str(root / "comparison")]) == 0
     return root
 
 
@@ -205,7 +198,7 @@ def test_envelope(tmp_path, copy):
     assert "Radial velocity increment Δv2 (m/s)" in text
 
 
-def test_every_kind_in_one_folder(tmp_path, copy):
+def test_every_kind_in_one_folder(tmp_path, copy, results):
     """A simulation folder that also holds a Monte Carlo run (with a figure
     of its own and a worst case) and a comparison."""
     folder = copy("config-a-example1-case1", tmp_path / "mixed")
@@ -214,9 +207,9 @@ def test_every_kind_in_one_folder(tmp_path, copy):
     shutil.copy(PROBLEMS / "config-a-thruster-design.toml",
                 folder / "worst" / "sample-4711.toml")
     shutil.copy(folder / "zone.png", folder / "montecarlo_histogram.png")
-    (folder / "comparison.md").write_text(COMPARISON_MD)
-    (folder / "comparison.json").write_text(json.dumps(
-        {"designs": [{"name": "config-a-thruster-design"}, {"name": "start"}], "extra": 1}))
+    for name in ("comparison.json", "comparison.csv"):
+        shutil.copy(results / "comparison" / name, folder / name)
+    comparison = json.loads((folder / "comparison.json").read_text())
     out = tmp_path / "elsewhere" / "page.html"
     assert designer.report(folder, out=out) == out
     assert not (folder / "report.html").exists()
@@ -229,8 +222,11 @@ def test_every_kind_in_one_folder(tmp_path, copy):
     assert "0.01155" in text and "-0.0273" in text and "21.75" in text  # criterion, quantile, moment
     assert "worst/sample-4711.toml" in text and "(missing)" not in text
     assert "Montecarlo histogram (montecarlo_histogram.png)" in text
-    assert "Both keep every scenario clear." in text and "<against>" in text
-    assert "2 designs compared: config-a-thruster-design, start" in text
+    assert "2 designs compared: config-a-example1-case2, config-a-thruster-design" in text
+    for design in comparison["designs"]:  # the same margins comparison.md gives
+        name, margin = compare.robustness_text(design).split("`: ")
+        assert f"{name.strip('`')} : {margin}" in text
+    assert text.count("tail-off") >= 3 or text.count("thrust.magnitude") >= 3  # the design's scenarios
     assert "CLEAR: least clearance" in text
     assert "could not be summarised" not in text
     html_ = out.read_text()
@@ -260,20 +256,10 @@ def test_unreadable_document_is_reported_on_the_page(tmp_path):
 def test_text_is_escaped(tmp_path):
     doc = dict(MONTECARLO, problem="<script>alert(1)</script>", description="a & b <i>")
     (tmp_path / "montecarlo.json").write_text(json.dumps(doc))
-    (tmp_path / "comparison.md").write_text("| <b>x</b> |\n|---|\n| <img src=x> |\n")
+    (tmp_path / "comparison.csv").write_text("design,note\n<b>x</b>,<img src=x>\n")
     page = _parse(designer.report(tmp_path))
     assert {"script", "b", "i", "img"}.isdisjoint(page.tags)
     assert "<script>alert(1)</script>" in page.plain and "a & b <i>" in page.plain
-
-
-def test_markdown_table():
-    out = markdown_to_html(COMPARISON_MD)
-    assert out.count("<table>") == 1 and out.count("<tr>") == 3
-    assert "<th>design</th>" in out
-    assert '<td style="text-align: right">22922</td>' in out
-    assert "<code>config-a-thruster-design</code>" in out
-    assert "example 1 case 1 | start" in out  # an escaped bar stays in its cell
-    assert out.count("<p>") == 1 and "&lt;against&gt;" in out
 
 
 def test_comparison_csv_without_markdown(tmp_path):
