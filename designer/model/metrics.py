@@ -7,9 +7,22 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import casadi as ca
+import numpy as np
 
 if TYPE_CHECKING:
     from designer.model.dynamics import SeparationModel
+
+DISTURBANCE_FORCE = slice(0, 3)
+"""Columns of the mechanism's force on the core [N], core body axes, in a
+row of the model's ``disturbance`` output (Eq. 14a)."""
+DISTURBANCE_MOMENT = slice(3, 6)
+"""Columns of its moment about the core's centre of mass [N m], core body
+axes (Eq. 14b)."""
+
+
+def moment_magnitude(disturbance) -> np.ndarray:
+    """|M| [N m] of disturbance rows ``[F; M]`` (last axis of length 6)."""
+    return np.linalg.norm(np.asarray(disturbance)[..., DISTURBANCE_MOMENT], axis=-1)
 
 
 def strapon_spring_energy(model: SeparationModel, p):

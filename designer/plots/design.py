@@ -4,8 +4,8 @@ disturbance moment, the variables against their bounds, before and after."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
-import numpy as np
 
+from designer.model.metrics import moment_magnitude
 from designer.plots.figure import show_or_save
 from designer.problem.paths import get_path, problem_data
 from designer.problem.scenarios import label
@@ -41,7 +41,7 @@ def plot_design_moment(result, *, filename=None):
     """Magnitude of the mechanism's moment on the core [N m] per scenario."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for values, sim in zip(result.scenarios, result.verification):
-        ax.plot(sim.disturbance_times, np.linalg.norm(sim.disturbance[:, 3:6], axis=1),
+        ax.plot(sim.disturbance_times, moment_magnitude(sim.disturbance),
                 label=label(values))
     for t, m in result.nlp.moment_history:
         ax.plot(t, m, ".", ms=2, color="0.3")
@@ -91,9 +91,9 @@ def plot_design_comparison(result, *, filename=None):
         a1.plot(t, c, "--", color=col, lw=1)
         t, c = _least(after, name)
         a1.plot(t, c, color=col, label=label(values))
-        a2.plot(before.disturbance_times, np.linalg.norm(before.disturbance[:, 3:6], axis=1), "--",
+        a2.plot(before.disturbance_times, moment_magnitude(before.disturbance), "--",
                 color=col, lw=1)
-        a2.plot(after.disturbance_times, np.linalg.norm(after.disturbance[:, 3:6], axis=1), color=col)
+        a2.plot(after.disturbance_times, moment_magnitude(after.disturbance), color=col)
     a1.axhline(result.summary["margin"], color="r", ls="--", lw=1)
     a1.set_ylabel(f"{name} clearance (m)")
     a2.set_ylabel("Moment on core (N m)")

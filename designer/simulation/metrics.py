@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from designer.model.metrics import strapon_impulse, strapon_spring_energy
+from designer.model.metrics import moment_magnitude, strapon_impulse, strapon_spring_energy
 from designer.simulation.trajectory import event_time
 
 GAUSS_POINTS = 3
@@ -48,8 +48,7 @@ def moment_rms(traj, nodes: np.ndarray) -> float:
     a, b = edges[:-1], edges[1:]
     half = 0.5 * (b - a)
     t = (0.5 * (a + b))[:, None] + half[:, None] * x[None, :]
-    moment = traj.evaluate("disturbance", t.ravel())[0][:, 3:6]
-    square = np.sum(moment**2, axis=1).reshape(t.shape)
+    square = moment_magnitude(traj.evaluate("disturbance", t.ravel())[0]).reshape(t.shape) ** 2
     integral = float(np.sum(half[:, None] * w[None, :] * square))
     return math.sqrt(integral / (end - edges[0]))
 

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from designer.model.metrics import moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
@@ -344,7 +345,7 @@ def run_histories(sim, name: str, entry: dict) -> Run:
     clearance = {c: (h.times, h.clearance[:, cols].min(axis=1)) for c, h in sim.clearances.items()}
     moment = None
     if entry["core_moment"]["peak"] is not None:
-        moment = (sim.disturbance_times, np.linalg.norm(sim.disturbance[:, 3:6], axis=1))
+        moment = (sim.disturbance_times, moment_magnitude(sim.disturbance))
     return Run(name, entry["label"], sim.problem.clearance.margin, clearance, moment)
 
 # --------------------------------------------------------------------------
