@@ -48,10 +48,18 @@ from designer.model.rotations import (
     rates_from_321,
     rot_x,
 )
+from designer.model.state import (
+    CORE_STATES,
+    POSITION,
+    QUATERNION,
+    RATES,
+    STRAPON_STATES,
+    VELOCITY,
+    strapon_block,
+    within,
+)
 from designer.problem.paths import numeric_leaves, problem_data
 
-CORE_STATES = 6
-STRAPON_STATES = 13
 DEG = math.pi / 180
 
 
@@ -200,14 +208,13 @@ class SeparationModel:
 
     @staticmethod
     def strapon_slice(j: int) -> slice:
-        start = CORE_STATES + STRAPON_STATES * (j - 1)
-        return slice(start, start + STRAPON_STATES)
+        """Strap-on j's block in the state (:mod:`designer.model.state`)."""
+        return strapon_block(j)
 
     @staticmethod
     def strapon_rate_slice(j: int) -> slice:
-        """Strap-on j's body rates [rad/s] in the state (after r, v, q)."""
-        start = CORE_STATES + STRAPON_STATES * (j - 1) + 10
-        return slice(start, start + 3)
+        """Strap-on j's body rates [rad/s] in the state."""
+        return within(strapon_block(j), RATES)
 
     def azimuth(self, j: int):
         return geometry.strapon_azimuth(self.par("strapons.azimuth_deg") * DEG, self.n, j)
@@ -246,8 +253,8 @@ class SeparationModel:
         R0 = quat_to_matrix(q0)
         r0 = self.initial_offset(j)
         R_CS = rot_x(self.azimuth(j))
-        pos = x[0:3] + ca.mtimes(R0, r0)
-        vel = x[3:6] + ca.mtimes(R0, ca.cross(w0, r0))
+        pos = x[POSITION] + ca.mtimes(R0, r0)
+        vel = x[VELOCITY] + ca.mtimes(R0, ca.cross(w0, r0))
         # q_SB = q_SC ⊗ q_CB0 ⊗ q_CS: conjugation rotates the vector part.
         q = ca.vertcat(q0[0], ca.mtimes(R_CS.T, q0[1:4]))
         w = ca.mtimes(R_CS.T, w0)
@@ -264,12 +271,12 @@ class SeparationModel:
     def bodies(self, xe, t, mode) -> list[Body]:
         """Kinematics of the core and every strap-on from an effective state."""
         q0, w0 = self.core_attitude(t, mode)
-        out = [Body(xe[0:3], xe[3:6], quat_to_matrix(q0), w0, q0)]
+        out = [Body(xe[POSITION], xe[VELOCITY], quat_to_matrix(q0), w0, q0)]
         for j in range(1, self.n + 1):
             s = xe[self.strapon_slice(j)]
-            q = s[6:10]
+            q = s[QUATERNION]
             R = ca.mtimes(rot_x(self.azimuth(j)), quat_to_matrix(q))
-            out.append(Body(s[0:3], s[3:6], R, s[10:13], q))
+            out.append(Body(s[POSITION], s[VELOCITY], R, s[RATES], q))
         return out
 
     # ------------------------------------------------------------------
@@ -384,14 +391,14 @@ class SeparationModel:
         if self.mechanism != "black_box":
             return self._replace_strapon(x, j, s)
         R_CS = rot_x(self.azimuth(j))
-        pos = s[0:3] + ca.mtimes(R_CS, self.vec("mechanism.delta_position"))
-        R_old = ca.mtimes(R_CS, quat_to_matrix(s[6:10]))
-        v_body = ca.mtimes(R_old.T, s[3:6])
-        theta = angles_321(quat_to_matrix(s[6:10])) + self.vec("mechanism.delta_angle_deg") * DEG
+        pos = s[POSITION] + ca.mtimes(R_CS, self.vec("mechanism.delta_position"))
+        R_old = ca.mtimes(R_CS, quat_to_matrix(s[QUATERNION]))
+        v_body = ca.mtimes(R_old.T, s[VELOCITY])
+        theta = angles_321(quat_to_matrix(s[QUATERNION])) + self.vec("mechanism.delta_angle_deg") * DEG
         q = quat_from_321(theta)
         R_new = ca.mtimes(R_CS, quat_to_matrix(q))
         v = ca.mtimes(R_new, v_body + impulsive * self.vec("mechanism.delta_velocity"))
-        w = s[10:13] + impulsive * self.vec("mechanism.delta_rate")
+        w = s[RATES] + impulsive * self.vec("mechanism.delta_rate")
         return self._replace_strapon(x, j, ca.vertcat(pos, v, q, w))
 
     def _replace_strapon(self, x, j, s):
