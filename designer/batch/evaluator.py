@@ -73,10 +73,10 @@ import numpy as np
 from designer import criteria as clearance
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
+from designer.model.symmetry import Reduction, whole_ring
 from designer.native.compile import native_library
 from designer.native.driver import NativeMap
 from designer.native.driver import _library as _native_driver
-from designer.problem.vehicle import PER_STRAPON_DEFAULTS
 from designer.simulation.trajectory import compiled_model, schedule, time_modes
 
 MIN_SAMPLES = 4
@@ -101,7 +101,6 @@ SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release
 """Parameters that :func:`designer.simulation.trajectory.schedule` reads for the time events."""
 MOMENT = "core_moment"
 """Internal channel name of the core moment (observed as -|M|, a minimum)."""
-PER_STRAPON = tuple(f"strapons.{key}" for key in PER_STRAPON_DEFAULTS)
 """Parameters with one entry per strap-on: the ring is symmetric only when
 they are equal."""
 _MERGE = 1e-12
@@ -229,40 +228,6 @@ class _Group:
 
 # --------------------------------------------------------------------------
 
-
-@dataclass(frozen=True)
-class Reduction:
-    """How the state is reduced.
-
-    Attributes
-    ----------
-    symmetric : bool
-        Only the core and strap-on 1 are integrated (see the module notes).
-    reason : str
-        Why (or why not), in words.
-    """
-
-    symmetric: bool
-    reason: str
-
-def symmetry(model, P: np.ndarray) -> Reduction:
-    """Whether the cases ``P`` (n, n_p) are exactly symmetric under the
-    rotation of the ring (module notes)."""
-    if tuple(model.separating) != tuple(range(1, model.n + 1)):
-        return Reduction(False, "not every strap-on separates")
-    if model.n_table:
-        return Reduction(False, "the core follows an attitude table")
-    rates = [model.index[f"core.rates.{i}"] for i in range(3)]
-    if np.any(P[:, rates] != 0.0):
-        return Reduction(False, "the core rotates (core.rates != 0)")
-    for base in PER_STRAPON:
-        cols = [model.index[f"{base}.{j}"] for j in range(model.n) if f"{base}.{j}" in model.index]
-        if cols and np.any(P[:, cols] != P[:, cols[:1]]):
-            return Reduction(False, f"the strap-ons differ ({base})")
-    if model.n == 1:
-        return Reduction(True, "one strap-on")
-    return Reduction(True, f"{model.n} identical strap-ons, all separating together, core attitude "
-                           "fixed: strap-on j is strap-on 1 rotated by (j-1)*360/N deg about X_C1")
 
 class BatchEvaluator:
     """Evaluate many cases of one problem.
@@ -443,7 +408,7 @@ class BatchEvaluator:
     # driver
 
     def _evaluate(self, P: np.ndarray, h: float, progress=None, refine: int = 1) -> BatchResult:
-        self.reduction = symmetry(self.model, P) if self.allow_reduction else \
+        self.reduction = whole_ring(self.model, P) if self.allow_reduction else \
             Reduction(False, "reduction disabled")
         base = self._time_groups(P)
         has_springs = bool(self.model.springs)

@@ -21,7 +21,7 @@ from designer.criteria import zone as zone_criterion
 from designer.design.collocation import Scheme, transcribe_phase
 from designer.design.phases import phases_of
 from designer.model.metrics import strapon_impulse, strapon_spring_energy
-from designer.problem.vehicle import PER_STRAPON_DEFAULTS
+from designer.model.symmetry import ring_turns
 from designer.simulation.trajectory import compiled_model, event_time, integrate
 
 MUMPS_PIVTOL = 0.1
@@ -130,24 +130,12 @@ def representatives(model, p_values) -> list[int]:
     rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
     if any(rates) or model.n_table:
         return list(model.separating)
-    turns = ring_symmetries(model, p_values)
+    turns = ring_turns(model, p_values)
     out: list[int] = []
     for j in model.separating:
         if not any((j - i) % model.n in turns for i in out):
             out.append(j)
     return out
-
-def ring_symmetries(model, p_values) -> set[int]:
-    """Turns ``s`` (0 < s < N, in places of the ring) that map every
-    strap-on onto one with the same own values and the same role."""
-    n = model.n
-
-    def own(j):
-        return (j in model.separating,) + tuple(
-            float(p_values[model.index[f"strapons.{name}.{j - 1}"]]) for name in PER_STRAPON_DEFAULTS)
-
-    keys = [own(j) for j in range(1, n + 1)]
-    return {s for s in range(1, n) if all(keys[i] == keys[(i + s) % n] for i in range(n))}
 
 def distinct_event_times(model, p, z, events) -> list:
     """The times of a boundary's time events, each condition once.

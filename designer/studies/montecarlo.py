@@ -46,9 +46,9 @@ from tqdm import tqdm
 from designer import criteria as clearance
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import ProblemError
+from designer.model.symmetry import breaks_symmetry
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
-from designer.problem.vehicle import PER_STRAPON_DEFAULTS
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.run import simulate
 from designer.studies.checkpoint import Checkpoint, fingerprint
@@ -407,10 +407,8 @@ def _reducible(spec) -> bool:
     """Whether the batch may use the ring's symmetry: only when no
     dispersion can make the strap-ons differ or the core rotate (then every
     block decides alike)."""
+    return not any(breaks_symmetry(q.path) for q in spec.quantities)
 
-    prefixes = tuple(f"strapons.{k}." for k in PER_STRAPON_DEFAULTS) + ("core.rates.",
-                                                                        "core.attitude_table.")
-    return not any(q.path.startswith(prefixes) for q in spec.quantities)
 
 def _progress(progress, total, initial):
     if callable(progress):

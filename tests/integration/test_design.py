@@ -213,7 +213,8 @@ def test_copies_are_strapons_a_ring_symmetry_maps_onto_each_other():
     One strap-on's springs 10 % weaker break every symmetry: the core
     drifts sideways and 2 and 5, equal in their own values, no longer move
     alike, so every strap-on carries its own constraints."""
-    from designer.design.nlp import representatives, ring_symmetries
+    from designer.design.nlp import representatives
+    from designer.model.symmetry import ring_turns as ring_symmetries
 
     _, model, scenarios = _six_model_and_scenarios()
     nominal, weak = (model.parameter_vector(v) for v in scenarios)
