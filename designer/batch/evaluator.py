@@ -277,12 +277,11 @@ class BatchEvaluator:
         self.step_report: dict = {}
         self._criterion_functions = {}
         for name in self.criteria:
-            module = clearance.criterion(name)
-            if not hasattr(module, "build") or hasattr(module, "values"):
+            if not clearance.is_symbolic(name):
                 raise NotImplementedError(
                     f"criterion '{name}' has no symbolic form; the batch evaluator evaluates "
                     f"symbolic criteria only")
-            fn = self.compiled.functions.get(f"clearance_{name}") or module.build(self.model)
+            fn = self.compiled.functions.get(f"clearance_{name}") or clearance.criterion(name).build(self.model)
             self._criterion_functions[name] = fn
         self._symbolic: dict = {}
         self._refine = 1

@@ -14,6 +14,16 @@ from designer.criteria import distance, projection, tips, zone
 
 CRITERIA = {m.NAME: m for m in (zone, tips, projection, distance)}
 
+SYMBOLIC = tuple(name for name, module in CRITERIA.items() if hasattr(module, "build"))
+"""Criteria written as CasADi functions of the state (``build(model)``):
+the compiled simulator and the batch evaluator evaluate them; the others
+(``distance``, by coal) are evaluated numerically along a trajectory."""
+
+
+def is_symbolic(name: str) -> bool:
+    """Whether criterion ``name`` has a symbolic ``build(model)``."""
+    return name in SYMBOLIC
+
 
 def criterion(name: str):
     """The criterion module called ``name``.

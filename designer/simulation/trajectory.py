@@ -116,9 +116,8 @@ def compiled_model(problem) -> CompiledModel:
         model = SeparationModel(problem)
         functions = dict(model.functions)
         for name in problem.clearance.criteria:
-            module = clearance.criterion(name)
-            if hasattr(module, "build"):
-                functions[f"clearance_{name}"] = module.build(model)
+            if clearance.is_symbolic(name):
+                functions[f"clearance_{name}"] = clearance.criterion(name).build(model)
         _CACHE[key] = CompiledModel(model, functions)
     cm = _CACHE[key]
     if cm.model.problem is not problem:

@@ -396,8 +396,7 @@ def _batch_criteria(problem) -> tuple[list, list]:
 
     ok, skipped = [], []
     for name in problem.clearance.criteria:
-        module = clearance.criterion(name)
-        (ok if hasattr(module, "build") and not hasattr(module, "values") else skipped).append(name)
+        (ok if clearance.is_symbolic(name) else skipped).append(name)
     if not ok:
         raise ProblemError("clearance.criteria", "a Monte Carlo run needs at least one of zone, "
                                                  "tips, projection", problem.source)

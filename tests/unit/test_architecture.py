@@ -110,3 +110,12 @@ def test_function_level_imports_only_defer():
             if not at_top and name not in ("designer.cli",)
             and not any(target == d or target.startswith(d + ".") for d in DEFERRED)]
     assert late == []
+
+
+def test_symbolic_criteria_are_named_alike_in_the_schema():
+    """The schema (no CasADi) lists the criteria the batch evaluator can
+    sweep; the criteria package decides it from the modules: they agree."""
+    from designer.criteria import SYMBOLIC
+    from designer.problem.envelope import SYMBOLIC_CRITERIA
+
+    assert SYMBOLIC == SYMBOLIC_CRITERIA
