@@ -74,6 +74,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
+from designer.criteria.smooth import SHARPNESS, smooth_clamp, smooth_min
+
 NAME = "distance"
 INFINITE_LENGTH = 1e3  # m, stands for an "inf" core length (each side)
 FAR = 1e6  # m, a strap-on's clearance against itself (never the least)
@@ -458,7 +460,6 @@ def parts(model) -> dict:
 # --------------------------------------------------------------------------
 # Smooth form (for the optimiser)
 
-SHARPNESS = 1e3  # 1/m, of the smooth clamps and the smooth minimum
 NORM_EPS = 1e-6  # m, regularisation of the norm at zero distance
 PARALLEL_EPS = 1e-24  # regularisation of 1/sin^4 of the axes' angle
 SMOOTH_ROWS = 5  # candidates in the smooth minimum
@@ -466,20 +467,6 @@ CLAMP_ERROR = math.log(2.0) / SHARPNESS  # m, of one smooth clamp
 # how far below the capsule distance the smooth form may lie [m] (3.0 mm)
 SMOOTHING_BOUND = 2 * CLAMP_ERROR + math.log(SMOOTH_ROWS) / SHARPNESS + NORM_EPS
 
-
-def _softplus(y, k):
-    return ca.fmax(y, 0) + ca.log(1 + ca.exp(-k * ca.fabs(y))) / k
-
-def smooth_clamp(s, lo, hi, k: float = SHARPNESS):
-    """Smooth clamp of ``s`` to [lo, hi]: lo + softplus(s - lo) -
-    softplus(s - hi). Increasing, 1-Lipschitz, strictly inside (lo, hi),
-    within log(2)/k of the exact clamp everywhere (0.69 mm for k = 1e3/m)."""
-    return lo + _softplus(s - lo, k) - _softplus(s - hi, k)
-
-def _smooth_min(values, k):
-    v = ca.vertcat(*values)
-    m = ca.mmin(v)
-    return m - ca.log(ca.sum1(ca.exp(-k * (v - m)))) / k
 
 def _norm(v):
     return ca.sqrt(ca.dot(v, v) + NORM_EPS**2) - NORM_EPS
@@ -528,7 +515,7 @@ def smooth_segment_distance(p, u, u_lo, u_hi, q, w, w_lo, w_hi, k: float = SHARP
     s = smooth_clamp(s_line, u_lo, u_hi, k)
     t = smooth_clamp(t_line, w_lo, w_hi, k)
     rows.append(_norm(r + s * u - t * w) - 2 * err)
-    return _smooth_min(rows, k)
+    return smooth_min(rows, k)
 
 def smooth_pair_clearance(a, a_fwd, a_aft, a_radius, b, b_fwd, b_aft, b_radius,
                           k: float = SHARPNESS):

@@ -1,8 +1,10 @@
-"""Geometric primitives of the clearance criteria, written once with CasADi
-operations (symbols or numbers).
+"""Geometric primitives of the clearance criteria and their smooth forms,
+written once with CasADi operations (symbols or numbers).
 
-These are exact and therefore not smooth (they clamp, take minima and
-switch on signs); the optimiser uses the smooth forms of each criterion.
+The primitives are exact and therefore not smooth (they clamp, take minima
+and switch on signs). The smooth forms below them (log-sum-exp minima and
+maxima, softplus clamps, one :data:`SHARPNESS`) are the optimiser's: every
+criterion's smooth form is built from them, with its error bound stated.
 """
 
 from __future__ import annotations
@@ -77,10 +79,23 @@ def smooth_min(values, k: float = SHARPNESS):
     return -smooth_max([-v for v in values], k)
 
 
+def softplus(y, k: float = SHARPNESS):
+    """log(1 + exp(k y)) / k, written so it cannot overflow: smooth,
+    max(y, 0) <= result <= max(y, 0) + log(2)/k."""
+    return ca.fmax(y, 0) + ca.log(1 + ca.exp(-k * ca.fabs(y))) / k
+
+
+def smooth_clamp(s, lo, hi, k: float = SHARPNESS):
+    """Smooth clamp of ``s`` to [lo, hi]: lo + softplus(s - lo) -
+    softplus(s - hi). Increasing, 1-Lipschitz, strictly inside (lo, hi),
+    within log(2)/k of the exact clamp everywhere (0.69 mm for k = 1e3/m)."""
+    return lo + softplus(s - lo, k) - softplus(s - hi, k)
+
+
 def smooth_clamp01(s, k: float = SHARPNESS * 10):
-    """Smooth clamp of s to [0, 1] (softplus on both sides; error <= log(2)/k)."""
-    lo = ca.log(1 + ca.exp(-k * ca.fabs(s))) / k + ca.fmax(s, 0)  # softplus(s)
-    return 1 - (ca.log(1 + ca.exp(-k * ca.fabs(1 - lo))) / k + ca.fmax(1 - lo, 0))
+    """Smooth clamp of s to [0, 1]: softplus from below, then from above
+    (error <= log(2)/k)."""
+    return 1 - softplus(1 - softplus(s, k), k)
 
 
 def smooth_point_segment_distance(p, a, b, eps: float = 1e-6):
