@@ -186,6 +186,27 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
         printer(document, out)
 
 
+def _solve_reliable(problem, args, out: Path) -> int:
+    """``designer solve`` of a problem with ``[design.reliability]``: exit 0
+    only when the design is optimal, verified and certified."""
+    from designer.studies.reliability import reliability_lines, reliable_solve
+
+    result = reliable_solve(problem, verbose=args.verbose,
+                            progress=None if args.no_progress else _stage_printer())
+    _save_and_report(result, result.summary, args, out, _print_design)
+    if not args.json:
+        print("\n".join(reliability_lines(result.summary)))
+    s = result.summary
+    if s["status"] != "optimal" or not s["verified"] or not s["reliability"]["certified"]:
+        best = s["reliability"]["best_upper_bound"]
+        print(f"error: the requirement P(contact) <= {s['reliability']['max_probability']:g} at "
+              f"{s['reliability']['confidence']:.0%} confidence is not certified"
+              + (f" (best upper bound reached {best:.3g})" if best is not None else "")
+              + "; see design.json", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _compare(args) -> int:
     import designer
     from designer.studies.compare import print_comparison
@@ -241,6 +262,8 @@ def main(argv: list[str] | None = None) -> int:
             _save_and_report(result, result.summary, args, out, _print_simulation)
             return 0
         if args.command == "solve":
+            if problem.design is not None and problem.design.reliability is not None:
+                return _solve_reliable(problem, args, out)
             result = designer.solve(problem, verbose=args.verbose,
                                     progress=None if args.no_progress else _stage_printer())
             _save_and_report(result, result.summary, args, out, _print_design)

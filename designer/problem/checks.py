@@ -10,7 +10,7 @@ from typing import NoReturn
 import numpy as np
 
 from designer.errors import ProblemError
-from designer.problem import dispersions, envelope, scenarios
+from designer.problem import dispersions, envelope, reliability, scenarios
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.schema import Problem
 from designer.problem.suggest import not_a_key
@@ -43,6 +43,7 @@ def check_semantics(p: Problem, raw: dict) -> None:
     dispersions.parse(p, fail)
     if p.design is not None:
         _check_design(p, fail)
+        reliability.check(p, fail)
     _check_tips(p, fail)
 
 

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
+from designer.problem.reliability import Reliability
 from designer.problem.types import Criterion, Real, StrictModel, zone_only
 
 OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
@@ -67,3 +68,4 @@ class Design(StrictModel):
     variables: list[DesignVariable] = Field(min_length=1)
     constraints: DesignConstraints = DesignConstraints()
     transcription: Transcription = Transcription()
+    reliability: Reliability | None = None  # docs/reliability.md

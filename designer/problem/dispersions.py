@@ -167,6 +167,22 @@ class Dispersions:
         return {q.path: q.from_score(Z[k], U[k]) for k, q in enumerate(self.quantities)}
 
 
+def scores(spec: Dispersions, seed: int, index: np.ndarray) -> np.ndarray:
+    """Independent standard normal scores (Q, n) of samples ``index`` of
+    the stream ``seed``: the coordinates of the samples in the standard
+    normal space the dispersions are mapped from (before the correlation)."""
+    index = np.asarray(index, dtype=np.uint64)
+    return special.ndtri(np.stack([uniform_stream(seed, q.path, index) for q in spec.quantities]))
+
+
+def values_at(spec: Dispersions, u: np.ndarray) -> dict[str, np.ndarray]:
+    """Values (path -> (n,)) at points ``u`` (Q, n) of the standard normal
+    space: the map of :meth:`Dispersions.draw`, for any point (e.g. one
+    on a sphere of given reliability index)."""
+    z = np.linalg.cholesky(spec.correlation) @ u
+    return {q.path: q.from_score(z[k], special.ndtr(z[k])) for k, q in enumerate(spec.quantities)}
+
+
 def uniform_stream(seed: int, path: str, index: np.ndarray) -> np.ndarray:
     """Numbers ``index`` of the uniform (0, 1) stream of ``path`` under
     ``seed``: SplitMix64 seeded by a hash of (seed, path), outputs mapped to

@@ -1,0 +1,290 @@
+"""Reliability-based design: ``designer solve`` of a problem with
+``[design.reliability]`` (docs/reliability.md).
+
+The loop is sequential optimisation and reliability assessment (SORA; Du &
+Chen, J. Mech. Des. 126, 2004) in scenario form, with the reliability
+index corrected by Monte Carlo:
+
+1. solve the design NLP over the problem's scenarios plus one *design-point
+   scenario* per failure mode found so far: the dispersed values at the
+   point of the standard normal space of the dispersions (independent
+   scores u) in the failure's direction at distance β, the reliability
+   index (the design variables' own dispersions are left out: the
+   optimiser sets them);
+2. run a Monte Carlo of the optimum under ``[dispersions]`` on the batch
+   evaluator; the failing sample nearest the origin (largest joint
+   density) gives a failure direction, a new one when it lies far from
+   those known;
+3. correct β by the difference between the index aimed at and the one the
+   Monte Carlo measured, β ← β + (Φ⁻¹(1 - aim) - Φ⁻¹(1 - P̂)), and repeat.
+
+It starts from β = Φ⁻¹(1 - P_max), the FORM index of the requirement. A
+design whose Monte Carlo upper bound holds gets an independent certificate:
+a Monte Carlo on a fresh sample stream (another seed), with at least the
+samples the requirement and confidence need with no failure
+(:func:`zero_failure_samples`), and the one-sided Clopper-Pearson bound
+(:func:`upper_bound`). The design is *certified* only when that bound
+holds; of the certified designs the loop keeps the least costly, and it
+stops when the estimate is within a factor of the aim.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import special, stats
+
+from designer.design.solve import DesignResult, solve
+from designer.problem import dispersions, scenarios
+from designer.problem.load import problem_from_dict
+from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
+from designer.studies.montecarlo import montecarlo
+
+AIM = 0.5
+"""The loop aims the probability of contact at this fraction of the
+requirement, so that the certificate's upper bound, above the estimate by
+its sampling uncertainty, can hold."""
+CLOSE_ENOUGH = 0.3
+"""A certified design whose estimate is at least this fraction of the aim
+ends the loop (closer would cost more iterations than it saves)."""
+SAME_MODE = 0.9
+"""Failure directions closer than this cosine are one failure mode."""
+LOOP_SAMPLE_FACTOR = 3
+MIN_LOOP_SAMPLES = 4096
+"""Samples of the loop's assessments: three times the zero-failure count,
+at least 4096 (the certificate takes the full count)."""
+
+CERTIFICATE_SEED_OFFSET = 1_000_003
+"""Added to the loop's seed for the certificate's sample stream (a prime:
+the streams of the loop and of the certificate share no sample)."""
+
+
+def zero_failure_samples(probability: float, confidence: float) -> int:
+    """Samples that show P <= ``probability`` at ``confidence`` when none
+    fails: the least N with (1 - p)^N <= 1 - confidence (success-run
+    theorem; e.g. 1,705 for 1.35e-3 at 90 %)."""
+    return math.ceil(math.log(1.0 - confidence) / math.log1p(-probability))
+
+
+def upper_bound(failures: int, samples: int, confidence: float) -> float:
+    """One-sided Clopper-Pearson upper bound on a probability from
+    ``failures`` in ``samples``: the ``confidence`` quantile of
+    Beta(k + 1, N - k) (1 when every sample failed)."""
+    if failures >= samples:
+        return 1.0
+    return float(stats.beta.ppf(confidence, failures + 1, samples - failures))
+
+
+@dataclass
+class Assessment:
+    """One Monte Carlo assessment of a design under the dispersions."""
+
+    samples: int
+    seed: int
+    failures: int
+    estimate: float
+    upper_bound: float
+    least_clearance: np.ndarray = field(repr=False)
+    values: dict = field(repr=False, default_factory=dict)
+
+    def describe(self) -> dict:
+        return {"samples": self.samples, "seed": self.seed, "failures": self.failures,
+                "estimate": self.estimate, "upper_bound": self.upper_bound}
+
+
+def assess(optimum, requirement, samples: int, seed: int, workers: int | None = None) -> Assessment:
+    """P(contact) of a design (``optimum``, a problem with its values set)
+    under its ``[dispersions]``: contact when one of the requirement's
+    criteria falls below its margin."""
+    data = editable_data(optimum)
+    data = set_path(data, "clearance.criteria", list(requirement.criteria))
+    data = set_path(data, "clearance.margin", float(requirement.margin))
+    data.pop("design", None)
+    data.pop("scenarios", None)
+    problem = problem_from_dict(data, source=optimum.source)
+    run = montecarlo(problem, samples=samples, seed=seed, workers=workers, worst=0, progress=False)
+    worst = run.arrays["worst"]
+    if not np.all(np.isfinite(worst)):
+        raise ValueError("the Monte Carlo gave a non-finite clearance; no probability can be certified")
+    k = int(np.sum(worst < requirement.margin))
+    return Assessment(samples, seed, k, k / samples, upper_bound(k, samples, requirement.confidence), worst,
+                      run.values)
+
+
+def failure_direction(spec, a: Assessment, margin: float) -> np.ndarray | None:
+    """Unit direction (Q,) of the standard normal space toward the failing
+    sample of ``a`` nearest the origin (its most probable failure), or None
+    when no sample failed."""
+    failing = np.flatnonzero(a.least_clearance < margin)
+    if failing.size == 0:
+        return None
+    u = dispersions.scores(spec, a.seed, failing)
+    nearest = int(np.argmin(np.sum(u**2, axis=0)))
+    return u[:, nearest] / np.linalg.norm(u[:, nearest])
+
+
+def importance_factors(spec, direction: np.ndarray) -> dict[str, float]:
+    """FORM importance factors α_i² (summing to 1) of the dispersed
+    quantities along a failure direction, largest first: the share of each
+    tolerance in the reliability index, i.e. which tolerance drives the risk
+    (scores before the correlation: correlated quantities share theirs)."""
+    shares = direction**2 / float(direction @ direction)
+    order = np.argsort(-shares, kind="stable")
+    return {spec.quantities[i].path: float(shares[i]) for i in order}
+
+
+def design_point(spec, direction: np.ndarray, beta: float, chosen: set[str]) -> dict:
+    """Dispersed values (path -> value) at ``beta`` along ``direction``,
+    without the paths in ``chosen`` (the design variables)."""
+    values = dispersions.values_at(spec, (beta * direction)[:, None])
+    return {path: float(v[0]) for path, v in values.items() if path not in chosen}
+
+
+def with_scenarios(problem, rows: list[dict]):
+    """The problem with ``rows`` (path -> value) added to its scenarios,
+    all of them as one zipped table (the other keys at their nominal values;
+    the design variables are left out: the optimiser sets them)."""
+    chosen = {path for v in problem.design.variables for path in v.paths}
+    nominal = numeric_leaves(problem_data(problem))
+    base = scenarios.expand(problem)
+    keys = list(dict.fromkeys(k for row in base + rows for k in row if k not in chosen))
+    table = [{k: row.get(k, nominal[k]) for k in keys} for row in base + rows]
+    data = editable_data(problem)
+    data["scenarios"] = {"combine": "zip", **{k: [r[k] for r in table] for k in keys}}
+    return problem_from_dict(data, source=problem.source)
+
+
+@dataclass
+class ReliableDesign:
+    """A reliability-based design: the last design solved, its history and
+    its certificate."""
+
+    design: DesignResult
+    summary: dict
+
+    def save(self, directory, figures: bool = True):
+        self.design.summary = self.summary
+        return self.design.save(directory, figures=figures)
+
+
+def reliable_solve(problem, *, verbose: bool = False, progress=None,
+                   workers: int | None = None) -> ReliableDesign:
+    """Solve a design problem with ``[design.reliability]``.
+
+    Parameters
+    ----------
+    problem : designer.problem.Problem
+        A design problem with ``[design.reliability]`` and ``[dispersions]``.
+    verbose, progress
+        As :func:`designer.design.solve.solve`.
+    workers : int, optional
+        Dask workers of the Monte Carlo runs (default: in this process).
+
+    Returns
+    -------
+    ReliableDesign
+        ``summary`` is ``design.json`` with ``reliability``: the requirement,
+        the loop's history (margin, objective, P and its bound per
+        iteration), the certificate and the price of reliability.
+    """
+    say = progress or (lambda message: None)
+    req = problem.design.reliability
+    spec = problem.dispersion_spec()
+    n = max(req.samples or spec.samples, zero_failure_samples(req.max_probability, req.confidence))
+    n_loop = min(n, max(LOOP_SAMPLE_FACTOR * zero_failure_samples(req.max_probability, req.confidence),
+                        MIN_LOOP_SAMPLES))
+    chosen = {path for v in problem.design.variables for path in v.paths}
+    beta = float(special.ndtri(1.0 - req.max_probability))
+    beta_aim = float(special.ndtri(1.0 - AIM * req.max_probability))
+    start = time.perf_counter()
+    history: list[dict] = []
+    directions: list[np.ndarray] = []
+    robust = None  # the scenario-robust design (no design-point scenario)
+    best = None  # (objective, result, certificate) of the least costly certified design
+    result = None
+    for iteration in range(req.max_iterations):
+        points = [design_point(spec, d, beta, chosen) for d in directions]
+        current = with_scenarios(problem, points) if points else problem
+        say(f"reliability iteration {iteration + 1}: {len(points)} design-point scenario(s), beta {beta:.4g}")
+        result = solve(current, verbose=verbose, progress=progress)
+        s = result.summary
+        entry = {"iteration": iteration + 1, "beta": beta if points else None,
+                 "design_points": points, "status": s["status"], "verified": s["verified"],
+                 "objective": s["objective"]["value"], "variables": s["variables"]}
+        history.append(entry)
+        if robust is None:
+            robust = result
+        if s["status"] != "optimal" or not s["verified"]:
+            entry["note"] = "no verified optimum over these scenarios"
+            break
+        say(f"Monte Carlo of the optimum: {n_loop} samples")
+        a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers)
+        entry.update(a.describe())
+        if a.upper_bound <= req.max_probability:
+            say(f"certificate: {n} fresh samples")
+            cert = assess(result.optimum, req, n, spec.seed + CERTIFICATE_SEED_OFFSET, workers)
+            entry["certificate"] = cert.describe()
+            if cert.upper_bound <= req.max_probability:
+                if best is None or s["objective"]["value"] < best[0]:
+                    best = (s["objective"]["value"], result, cert)
+                if cert.estimate >= CLOSE_ENOUGH * AIM * req.max_probability or not directions:
+                    break  # at the aim (or the robust design already holds)
+            a = cert if cert.upper_bound > req.max_probability else a
+        direction = failure_direction(spec, a, req.margin)
+        if direction is not None and all(float(direction @ d) < SAME_MODE for d in directions):
+            directions.append(direction)
+        if len(directions) and points:
+            measured = float(special.ndtri(1.0 - max(a.estimate, 0.5 / a.samples)))
+            beta = max(beta + (beta_aim - measured), 0.0)
+    certified = best is not None
+    if certified:
+        _, result, certificate = best
+    else:
+        certificate = None
+    robust_objective = robust.summary["objective"]["value"] if robust is not None else None
+    summary = dict(result.summary)
+    last_ok = [h for h in history if "upper_bound" in h]
+    summary["reliability"] = {
+        "max_probability": req.max_probability,
+        "confidence": req.confidence,
+        "criteria": list(req.criteria),
+        "margin": req.margin,
+        "method": "design-point scenarios at reliability index beta along the sampled failure "
+                  "directions, beta corrected by Monte Carlo (SORA, scenario form); Monte Carlo on "
+                  "the batch evaluator; one-sided Clopper-Pearson bound",
+        "zero_failure_samples": zero_failure_samples(req.max_probability, req.confidence),
+        "certificate": None if certificate is None else {
+            **certificate.describe(), "certified": certified},
+        "certified": certified,
+        "best_upper_bound": min((h["upper_bound"] for h in last_ok), default=None),
+        "importance": importance_factors(spec, directions[0]) if directions else {},
+        "history": history,
+        "price": {"objective": summary["objective"]["value"], "scenario_robust": robust_objective,
+                  "increase": summary["objective"]["value"] - robust_objective,
+                  "relative": (summary["objective"]["value"] - robust_objective) / abs(robust_objective)
+                  if robust_objective else None},
+        "wall_time_s": time.perf_counter() - start,
+    }
+    return ReliableDesign(result, summary)
+
+
+def reliability_lines(summary: dict) -> list[str]:
+    """The terminal summary of ``design.json``'s ``reliability``."""
+    rel = summary["reliability"]
+    cert = rel["certificate"]
+    price = rel["price"]
+    out = [f"  reliability: P(contact) <= {rel['max_probability']:g} at {rel['confidence']:.0%} confidence: "
+           + ("CERTIFIED" if rel["certified"] else "NOT CERTIFIED")]
+    if cert is not None:
+        out.append(f"    certificate: {cert['failures']} contacts in {cert['samples']} fresh samples "
+                   f"(seed {cert['seed']}), estimate {cert['estimate']:.3g}, upper bound {cert['upper_bound']:.3g}")
+    out.append(f"    price of reliability: {price['objective']:.6g} against {price['scenario_robust']:.6g} "
+               f"scenario-robust ({price['relative']:+.1%})" if price["relative"] is not None else "")
+    if rel["importance"]:
+        path, share = next(iter(rel["importance"].items()))
+        out.append(f"    the tolerance that drives the risk: {path} ({share:.0%} of the failure direction)")
+    out.append(f"    {len(rel['history'])} designs solved, {rel['wall_time_s']:.1f} s")
+    return [line for line in out if line]
