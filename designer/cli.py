@@ -76,6 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--json", action="store_true", help="print montecarlo.json to standard output")
     mc.add_argument("--no-figures", action="store_true", help="skip the figures")
     mc.add_argument("--no-progress", action="store_true", help="no progress bar")
+    mc.add_argument("--method", choices=("plain", "form", "importance", "subset"), default="plain",
+                    help="plain sampling (default), or a rare-event estimator (OpenTURNS) writing "
+                         "rare_event.json (docs/reliability.md)")
 
     rep = sub.add_parser("report", help="one self-contained HTML page of a results folder")
     rep.add_argument("folder", type=Path, metavar="RESULTS_DIR")
@@ -229,10 +232,27 @@ def _report(args) -> int:
     return 0
 
 
+def _rare_event(problem, args) -> int:
+    """``designer montecarlo --method form|importance|subset``."""
+    from designer.results.files import atomic_write_text, to_json
+    from designer.studies.rare_events import print_rare_event, rare_event
+
+    out = args.out if args.out is not None else Path("results") / problem.name
+    doc = rare_event(problem, args.method, seed=args.seed)
+    atomic_write_text(out / "rare_event.json", to_json(doc))
+    if args.json:
+        sys.stdout.write(to_json(doc))
+    else:
+        print_rare_event(doc, out)
+    return 0
+
+
 def _montecarlo(problem, args) -> int:
     import designer
     from designer.studies.montecarlo import print_montecarlo
 
+    if args.method != "plain":
+        return _rare_event(problem, args)
     out = args.out if args.out is not None else Path("results") / problem.name
     result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
                                  workers=args.workers, scheduler=args.scheduler,

@@ -52,6 +52,10 @@ BUNDLED: list[tuple[str, list[str]]] = [
     ("config-a-thruster-montecarlo", _run("montecarlo", "config-a-thruster-montecarlo",
                                           out="config-a-thruster-montecarlo",
                                           extra=("--workers", "2", "--no-progress"))),
+    ("config-a-thruster-reliability", _run("solve", "config-a-thruster-reliability",
+                                           out="config-a-thruster-reliability", extra=("--no-progress",))),
+    ("config-a-thruster-rare", _run("montecarlo", "config-a-thruster-rare", out="config-a-thruster-rare",
+                                    extra=("--method", "subset"))),
 ]
 """(result folder, command line) of every bundled result, in running order."""
 
