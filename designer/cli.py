@@ -79,6 +79,9 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--method", choices=("plain", "form", "importance", "subset"), default="plain",
                     help="plain sampling (default), or a rare-event estimator (OpenTURNS) writing "
                          "rare_event.json (docs/reliability.md)")
+    mc.add_argument("--sobol", type=int, default=None, metavar="N",
+                    help="also Sobol indices of the clearance and of contact from N (Q + 2) "
+                         "separations (SALib; N a power of 2)")
 
     rep = sub.add_parser("report", help="one self-contained HTML page of a results folder")
     rep.add_argument("folder", type=Path, metavar="RESULTS_DIR")
@@ -258,6 +261,10 @@ def _montecarlo(problem, args) -> int:
                                  workers=args.workers, scheduler=args.scheduler,
                                  threads=args.threads, checkpoint=out,
                                  progress=False if args.no_progress else None)
+    if args.sobol:
+        from designer.studies.sensitivity import sobol_indices
+
+        result.document["sensitivity"] = sobol_indices(problem, args.sobol, seed=result.document["seed"])
     _save_and_report(result, result.document, args, out, print_montecarlo)
     return 0
 

@@ -51,7 +51,7 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                  out="comparison-example1")),
     ("config-a-thruster-montecarlo", _run("montecarlo", "config-a-thruster-montecarlo",
                                           out="config-a-thruster-montecarlo",
-                                          extra=("--workers", "2", "--no-progress"))),
+                                          extra=("--workers", "2", "--no-progress", "--sobol", "2048"))),
     ("config-a-thruster-reliability", _run("solve", "config-a-thruster-reliability",
                                            out="config-a-thruster-reliability", extra=("--no-progress",))),
     ("config-a-thruster-rare", _run("montecarlo", "config-a-thruster-rare", out="config-a-thruster-rare",

@@ -84,10 +84,46 @@ def plot_core_moment(result, *, filename=None):
     return show_or_save(fig, filename)
 
 
+def plot_sobol(doc: dict, *, filename=None):
+    """Total (bars) and first-order (dots) Sobol indices with their 95 %
+    intervals, of the least clearance and of contact, per dispersed
+    quantity (``montecarlo.json`` ``sensitivity``)."""
+    sens = doc["sensitivity"]
+    panels = [(key, title) for key, title in (("min_clearance", "least clearance"), ("contact", "contact"))
+              if sens.get(key)]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 5), squeeze=False)
+    for ax, (key, title) in zip(axes[0], panels):
+        rows = sorted(sens[key].items(), key=lambda kv: kv[1]["ST"])
+        y = np.arange(len(rows))
+        ax.barh(y, [r["ST"] for _, r in rows], xerr=[r["ST_conf"] for _, r in rows], color="tab:blue",
+                alpha=0.6, label="total ST")
+        ax.errorbar([r["S1"] for _, r in rows], y, xerr=[r["S1_conf"] for _, r in rows], fmt="o",
+                    color="k", ms=4, label="first order S1")
+        ax.set_yticks(y, [_label(path) for path, _ in rows], fontsize=8)
+        ax.set_xlim(left=min(0.0, min(r["S1"] - r["S1_conf"] for _, r in rows)))
+        ax.set_xlabel("Sobol index (share of the variance)")
+        ax.set_title(f"Sensitivity of the {title}")
+        ax.grid(axis="x", alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle(f"{doc['problem']}: which tolerance matters ({sens['separations']} separations)")
+    fig.tight_layout()
+    return show_or_save(fig, filename)
+
+
+def _label(path: str) -> str:
+    """A per-strap-on path with its strap-on numbered from 1 (as in the files' lists)."""
+    head, _, last = path.rpartition(".")
+    if last.isdigit() and head.startswith("strapons."):
+        return f"{head} (strap-on {int(last) + 1})"
+    return path
+
+
 def montecarlo_figures(result, directory) -> list:
     """Every Monte Carlo figure, written into ``directory``."""
     out = [plot_clearance_distribution(result, filename=directory / "montecarlo_clearance.png"),
            plot_sensitivity(result, filename=directory / "montecarlo_sensitivity.png")]
+    if result.document.get("sensitivity"):
+        out.append(plot_sobol(result.document, filename=directory / "montecarlo_sobol.png"))
     if np.any(result.arrays["core_moment_peak"] > 0):
         out.append(plot_core_moment(result, filename=directory / "montecarlo_core_moment.png"))
     return out
