@@ -58,6 +58,8 @@ def _parser() -> argparse.ArgumentParser:
                       help="output folder (default results/comparison/)")
     cmp_.add_argument("--json", action="store_true", help="print comparison.json to standard output")
     cmp_.add_argument("--no-figures", action="store_true", help="skip the figures")
+    cmp_.add_argument("--samples", type=int, default=None, metavar="N",
+                      help="also P(contact) of each design with [dispersions], by N Monte Carlo samples")
 
     mc = sub.add_parser("montecarlo", help="Monte Carlo dispersions ([dispersions] section)")
     mc.add_argument("file", type=Path)
@@ -218,7 +220,7 @@ def _compare(args) -> int:
     from designer.studies.compare import print_comparison
 
     problems = [designer.load_problem(f) for f in args.files]  # all valid before any work
-    result = designer.compare(problems)
+    result = designer.compare(problems, samples=args.samples)
     out = args.out if args.out is not None else Path("results") / "comparison"
     _save_and_report(result, result.document, args, out, print_comparison)
     return 0

@@ -67,6 +67,7 @@ _CAPTIONS = {
     "comparison_clearance": "Clearance of every design and scenario, least over the separating "
                             "strap-ons, per criterion",
     "comparison_core_moment": "Moment of the mechanism on the core, every design and scenario",
+    "montecarlo_sobol": "Sobol indices of the least clearance and of contact per tolerance",
 }
 """Captions of the figures this tool writes, by file stem; other figures get
 their file name in words."""
@@ -472,8 +473,32 @@ def _design(folder: Path, doc: dict) -> list[str]:
     """Body of the design section (``design.json``, ``design.toml``)."""
     head = ([_design_verdict(doc), _settings_line(doc)] if doc
             else [_p("design.json is missing: only the designed problem file is here.", "warning")])
-    return head + [_variables_table(doc), _design_scenarios_table(doc), _solver_table(doc),
-                   _mesh_table(doc), _design_toml(folder)]
+    return head + [_reliability(doc), _variables_table(doc), _design_scenarios_table(doc),
+                   _solver_table(doc), _mesh_table(doc), _design_toml(folder)]
+
+
+def _reliability(doc: dict) -> str:
+    """The probabilistic requirement, its certificate and the loop's history."""
+    rel = doc.get("reliability")
+    if not isinstance(rel, dict):
+        return ""
+    cert = rel.get("certificate") or {}
+    verdict = _verdict(
+        f"P(contact) <= {_fmt(rel.get('max_probability'), '.3g')} at "
+        f"{_fmt(100 * rel.get('confidence', 0), '.0f')} % confidence: "
+        + ("CERTIFIED" if rel.get("certified") else "NOT CERTIFIED")
+        + (f" by {cert.get('failures')} contacts in {cert.get('samples')} fresh samples, upper bound "
+           f"{_fmt(cert.get('upper_bound'), '.3g')}" if cert else ""), bool(rel.get("certified")))
+    price = rel.get("price") or {}
+    rows = [{"iteration": h.get("iteration"), "beta": h.get("beta"), "objective": h.get("objective"),
+             "samples": h.get("samples"), "contacts": h.get("failures"), "estimate": h.get("estimate"),
+             "upper bound": h.get("upper_bound")} for h in rel.get("history") or [] if isinstance(h, dict)]
+    return (_h3("Reliability") + verdict
+            + _kv_table([("objective", _fmt(price.get("objective"), ".6g")),
+                         ("scenario-robust objective", _fmt(price.get("scenario_robust"), ".6g")),
+                         ("price of reliability (relative)", _fmt(price.get("relative"), "+.2%"))])
+            + _records_table(rows, {"beta": ".4g", "objective": ".6g", "estimate": ".3g",
+                                    "upper bound": ".3g"}))
 
 # --- envelope ----------------------------------------------------------------------------------
 

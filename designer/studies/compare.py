@@ -41,6 +41,7 @@ from designer.problem import scenarios as scenario_section
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
 from designer.simulation.run import simulate
+from designer.studies.montecarlo import montecarlo
 
 MISSING = "–"
 """Table cell of a quantity a design does not have."""
@@ -126,7 +127,7 @@ class ComparisonResult:
 # computing
 
 
-def compare(problems: list) -> ComparisonResult:
+def compare(problems: list, *, samples: int | None = None) -> ComparisonResult:
     """Simulate designs in their scenarios and put them side by side.
 
     Parameters
@@ -155,10 +156,34 @@ def compare(problems: list) -> ComparisonResult:
     designs, runs = [], []
     for problem, name in zip(problems, design_names(problems)):
         entry, design_runs = design_entry(problem, name, criteria)
+        if samples is not None:
+            entry["contact_probability"] = contact_probability(problem, samples)
         designs.append(entry)
         runs += design_runs
     document = {"criteria": criteria, "units": UNITS, "designs": designs}
     return ComparisonResult(list(problems), document, runs)
+
+def contact_probability(problem, samples: int) -> dict | None:
+    """P(contact) of a design under its ``[dispersions]`` (None without):
+    ``samples``, ``seed``, ``criteria``, ``margin`` [m], ``collisions``,
+    ``p_contact`` and its exact 95 % interval ``ci95``."""
+    if problem.dispersions is None:
+        return None
+    doc = montecarlo(problem, samples=samples, worst=0, progress=False).document
+    return {"samples": doc["samples"], "seed": doc["seed"], "criteria": doc["criteria"],
+            "margin": doc["margin"], "collisions": doc["collisions"], "p_contact": doc["p_collision"],
+            "ci95": doc["ci95"]}
+
+
+def probability_text(design: dict) -> str | None:
+    """One line: a design's P(contact) and its interval, or None."""
+    p = design.get("contact_probability")
+    if p is None:
+        return None
+    lo, hi = p["ci95"]
+    return (f"`{design['name']}`: P(contact) = {p['p_contact']:.4g} ({p['collisions']} of "
+            f"{p['samples']}), 95 % interval [{lo:.4g}, {hi:.4g}]")
+
 
 def design_names(problems: list) -> list[str]:
     """Problem names, a repeated one numbered ``name [2]``, ``name [3]``..."""
@@ -485,6 +510,10 @@ def comparison_markdown(document: dict) -> str:
              "criteria, minus its margin):")
     lines += ["", note, "", title, ""]
     lines += [f"- {robustness_text(d)}" for d in document["designs"]]
+    probabilities = [t for t in map(probability_text, document["designs"]) if t]
+    if probabilities:
+        lines += ["", "Probability of contact under each design's [dispersions] (Monte Carlo, "
+                      "exact binomial interval):", ""] + [f"- {t}" for t in probabilities]
     return "\n".join(lines) + "\n"
 
 def print_comparison(document: dict, out: Path) -> None:
@@ -505,6 +534,8 @@ def print_comparison(document: dict, out: Path) -> None:
               f" {_num(row['impulse_Ns'], '.6g'):>10} {_num(row['spring_energy_J'], '.6g'):>10}")
     for d in document["designs"]:
         print(f"  robustness {robustness_text(d).replace('`', '')}")
+        if probability_text(d):
+            print(f"  {probability_text(d).replace('`', '')}")
     print(f"  written to {out}/")
 
 __all__ = ["ComparisonResult", "Run", "compare", "print_comparison"]

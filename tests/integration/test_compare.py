@@ -283,3 +283,21 @@ def test_cli_bad_file_exits_2_and_writes_nothing(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "bad.toml" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_contact_probability_under_each_designs_dispersions():
+    """With ``samples``, a design with [dispersions] gets P(contact) and its
+    exact interval: the Monte Carlo's own numbers for the same samples and
+    seed; a design without dispersions gets None, and the markdown and the
+    terminal say so per design."""
+    from designer.studies.compare import comparison_markdown, probability_text
+    from designer.studies.montecarlo import montecarlo
+
+    dispersed = designer.load_problem(PROBLEMS / "config-a-thruster-montecarlo.toml")
+    plain = designer.load_problem(PROBLEMS / "config-a-black-box.toml")
+    doc = designer.compare([dispersed, plain], samples=2048).document
+    mc = montecarlo(dispersed, samples=2048, worst=0, progress=False).document
+    p = doc["designs"][0]["contact_probability"]
+    assert (p["p_contact"], p["ci95"], p["collisions"]) == (mc["p_collision"], mc["ci95"], mc["collisions"])
+    assert doc["designs"][1]["contact_probability"] is None
+    assert probability_text(doc["designs"][0]) in comparison_markdown(doc)

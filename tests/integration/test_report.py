@@ -288,3 +288,21 @@ def test_empty_folder_fails_and_writes_nothing(tmp_path, capsys, results):
     with pytest.raises(FileNotFoundError):
         designer.report(tmp_path / "absent")
     assert main(["report", str(tmp_path / "absent")]) != 0
+
+
+def test_design_with_reliability(tmp_path, copy):
+    """A reliability-based design's page states the requirement, whether it
+    is certified and by what, the price and the loop's history."""
+    folder = copy("config-a-thruster-design", tmp_path / "reliable")
+    doc = json.loads((folder / "design.json").read_text())
+    doc["reliability"] = {
+        "max_probability": 1.35e-3, "confidence": 0.9, "certified": True,
+        "certificate": {"samples": 20000, "seed": 7, "failures": 5, "estimate": 2.5e-4,
+                        "upper_bound": 4.6e-4, "certified": True},
+        "price": {"objective": 24882.2, "scenario_robust": 22923.0, "relative": 0.0855},
+        "history": [{"iteration": 1, "beta": None, "objective": 22923.0, "samples": 5115,
+                     "failures": 67, "estimate": 0.0131, "upper_bound": 0.0154}]}
+    (folder / "design.json").write_text(json.dumps(doc))
+    text = _parse(designer.report(folder)).plain
+    assert "P(contact) <= 0.00135 at 90 % confidence: CERTIFIED by 5 contacts in 20000 fresh samples" in text
+    assert "price of reliability" in text and "24882.2" in text and "0.0154" in text
