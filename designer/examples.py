@@ -54,6 +54,8 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                           extra=("--workers", "2", "--no-progress", "--sobol", "2048"))),
     ("config-a-thruster-reliability", _run("solve", "config-a-thruster-reliability",
                                            out="config-a-thruster-reliability", extra=("--no-progress",))),
+    ("config-a-spring-reliability", _run("solve", "config-a-spring-reliability",
+                                         out="config-a-spring-reliability", extra=("--no-progress",))),
     ("config-a-thruster-rare", _run("montecarlo", "config-a-thruster-rare", out="config-a-thruster-rare",
                                     extra=("--method", "subset"))),
 ]
