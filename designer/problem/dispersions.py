@@ -170,7 +170,7 @@ class Dispersions:
 def uniform_stream(seed: int, path: str, index: np.ndarray) -> np.ndarray:
     """Numbers ``index`` of the uniform (0, 1) stream of ``path`` under
     ``seed``: SplitMix64 seeded by a hash of (seed, path), outputs mapped to
-    the 53-bit grid offset by half a step (never 0 or 1)."""
+    the 53-bit grid offset by half a step (never 0 or 1: in [2**-54, 1 - 2**-53])."""
     digest = hashlib.blake2b(f"{int(seed)}\x00{path}".encode(), digest_size=8).digest()
     state = np.uint64(int.from_bytes(digest, "little"))
     with np.errstate(over="ignore"):
@@ -178,7 +178,10 @@ def uniform_stream(seed: int, path: str, index: np.ndarray) -> np.ndarray:
         z = (z ^ (z >> np.uint64(30))) * _M1
         z = (z ^ (z >> np.uint64(27))) * _M2
         z = z ^ (z >> np.uint64(31))
-    return ((z >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0 ** -53
+    u = ((z >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0 ** -53
+    # the top integer's midpoint 1 - 2**-54 rounds to 1.0 (a normal draw of
+    # inf): keep it on the grid's last float below 1
+    return np.minimum(u, 1.0 - 2.0 ** -53)
 
 
 # --------------------------------------------------------------------------

@@ -11,9 +11,11 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from designer.errors import ProblemError
+from designer.problem import values as value_sets
 from designer.problem.checks import check_semantics
+from designer.problem.paths import NOT_PARAMETERS, editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
-from designer.problem.suggest import did_you_mean
+from designer.problem.suggest import did_you_mean, not_a_key
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -51,6 +53,16 @@ def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
 
     See :func:`load_problem`.
     """
+    problem = _validated(data, source)
+    # every value a study sets passes the same checks, before any work
+    for where, values in (*value_sets.scenario_sets(problem), *value_sets.axis_sets(problem),
+                          *value_sets.dispersion_sets(problem, problem.dispersion_spec())):
+        with_values(problem, values, where)
+    return problem
+
+
+def _validated(data: Any, source: str) -> Problem:
+    """Both validation passes of one problem dictionary."""
     if not isinstance(data, dict):
         raise ProblemError("", "a problem must be a table", source)
     try:
@@ -60,6 +72,52 @@ def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
     problem._source = source
     check_semantics(problem, data)
     return problem
+
+
+def with_values(problem: Problem, values: dict | None, where: str = "values=") -> Problem:
+    """The problem's physics with some numbers replaced, validated like a file.
+
+    Parameters
+    ----------
+    problem : Problem
+    values : dict
+        Key path (docs/conventions.md §4) -> number in the key's unit, e.g.
+        ``{"mechanism.thrusters.1.thrust": 4.5e3}``.
+    where : str
+        Where the values come from, for messages (``values`` for the API,
+        ``scenarios (scenario 2: ...)`` for a study).
+
+    Returns
+    -------
+    Problem
+        Without the study sections (design, scenarios, envelope,
+        dispersions).
+
+    Raises
+    ------
+    ProblemError
+        A path that is not a numeric key (with "did you mean"), a value that
+        is not a finite number, or values that break a rule of the file; the
+        message names the key path and where the values come from.
+    """
+    values = values or {}
+    leaves = numeric_leaves(problem_data(problem))
+    data = {k: v for k, v in editable_data(problem).items() if k not in NOT_PARAMETERS}
+    base = where.rstrip("=")
+    for path, value in values.items():
+        if path not in leaves:
+            raise ProblemError(base, not_a_key(str(path), leaves), problem.source)
+        if not value_sets.is_number(value):
+            raise ProblemError(f'{base}."{path}"', f"must be a finite number (got {value!r})",
+                               problem.source)
+        data = set_path(data, path, float(value))
+    if not values:
+        return problem
+    try:
+        return _validated(data, problem.source)
+    except ProblemError as exc:
+        raise ProblemError(exc.path, f"{exc.message} (the value comes from {where})",
+                           problem.source) from None
 
 
 def format_path(loc: tuple) -> str:

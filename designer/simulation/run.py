@@ -11,6 +11,7 @@ import numpy as np
 from designer.criteria import excursion, history, zone
 from designer.model.geometry import strapon_azimuth
 from designer.model.rotations import rot_x
+from designer.problem.load import with_values
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
@@ -95,12 +96,20 @@ def simulate(problem, *, rtol: float = RTOL, estimate_error: bool = True,
         error bound (``summary["integration"]["position_error_estimate_m"]``).
     values : dict, optional
         Parameter values that replace the problem's (key path -> value),
-        e.g. ``{"strapons.thrust.magnitude": 0.0}``.
+        e.g. ``{"strapons.thrust.magnitude": 0.0}``; validated like the
+        file (:func:`designer.problem.load.with_values`).
 
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    ProblemError
+        ``values`` names a key that is not a numeric key of the problem, or
+        gives a value the problem file could not hold.
     """
+    with_values(problem, values)  # the checks of the file, before any work
     compiled = compiled_model(problem)
     p = compiled.model.parameter_vector(values)
     traj = integrate(compiled, p, rtol)
