@@ -31,3 +31,22 @@ class ProblemError(ValueError):
 
 class SolverError(RuntimeError):
     """A numerical method that did not succeed (exit code 1)."""
+
+
+class NonFiniteError(SolverError):
+    """A result that holds NaN or inf where a verdict needs a number (exit
+    code 1): never read as "no collision".
+
+    Parameters
+    ----------
+    what : str
+        The quantity, e.g. ``min_zone clearance``.
+    bad, total : int
+        How many of how many values are not finite.
+    first : str
+        Where the first one is (a sample, a grid point).
+    """
+
+    def __init__(self, what: str, bad: int, total: int, first: str):
+        super().__init__(f"{what}: {bad} of {total} values are NaN or inf (first at {first}); "
+                         "no verdict is given on numbers that are not finite")

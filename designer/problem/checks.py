@@ -10,7 +10,7 @@ from typing import NoReturn
 import numpy as np
 
 from designer.errors import ProblemError
-from designer.problem import dispersions, envelope, scenarios
+from designer.problem import dispersions, envelope, limits, scenarios
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.schema import Problem
 from designer.problem.suggest import not_a_key
@@ -34,6 +34,7 @@ def check_semantics(p: Problem, raw: dict) -> None:
         raise ProblemError(path, message, p.source)
 
     _check_window(p, fail)
+    _check_sizes(p, fail)
     _check_bodies(p, fail)
     _check_attitude_table(p, fail)
     _check_ring(p, fail)
@@ -50,6 +51,63 @@ def _check_window(p: Problem, fail: Fail) -> None:
     if p.problem.output_step > p.problem.duration:
         fail("problem.output_step",
              f"must not exceed problem.duration ({p.problem.output_step} > {p.problem.duration})")
+
+
+def window_end(p: Problem) -> float:
+    """Latest time of the output grid [s]: the last release (with its
+    delay and a black box's duration) plus problem.duration."""
+    s, m = p.strapons, p.mechanism
+    delays = s.release_delay or []
+    last = max((delays[n - 1] for n in p.separating if 0 < n <= len(delays)), default=0.0)
+    extra = m.duration if m.type == "black_box" else 0.0
+    return s.release_time + last + extra + p.problem.duration
+
+
+def _check_sizes(p: Problem, fail: Fail) -> None:
+    """The documented limits that span keys (docs/problem-files.md, Limits)."""
+    # output steps of the grid (as the simulator lays it: the last one may be short)
+    samples = math.ceil(window_end(p) / p.problem.output_step - 1e-9)
+    if samples > limits.OUTPUT_SAMPLES.value:
+        fail("problem.output_step", f"the output grid to {window_end(p):g} s has "
+             + limits.too_many(samples, limits.OUTPUT_SAMPLES))
+    for i, sp in enumerate(p.mechanism.springs):
+        base = f"mechanism.springs[{i}]"
+        if sp.force_polynomial is not None:
+            # the largest force the law can give over its stroke
+            stroke = max(abs(sp.compression), 0.0)
+            peak = sum(abs(c) * stroke ** k for k, c in enumerate(sp.force_polynomial))
+            if not peak <= limits.FORCE.value:
+                fail(f"{base}.force_polynomial",
+                     f"can give {peak:g} N over the compression of {stroke:g} m: more than "
+                     f"the limit of {limits.FORCE.text()}; docs/problem-files.md, Limits")
+    if p.scenarios is not None:
+        lists = list(p.scenarios.values.values())
+        count = (len(lists[0]) if lists else 0) if p.scenarios.combine == "zip" \
+            else math.prod(len(v) for v in lists)
+        if count > limits.SCENARIOS.value:
+            fail("scenarios", f"combine = \"{p.scenarios.combine}\" gives "
+                 + limits.too_many(count, limits.SCENARIOS))
+    env = p.envelope
+    if env is not None:
+        rows = 1
+        if p.scenarios is not None:
+            rows = len(scenarios.expand(p)) if p.scenarios.combine == "zip" else \
+                math.prod(len(v) for v in p.scenarios.values.values())
+        cases = env.axes[0].points * env.axes[1].points * rows
+        if cases > limits.ENVELOPE_CASES.value:
+            fail("envelope.axes", f"{env.axes[0].points} x {env.axes[1].points} points in {rows} "
+                 "scenario(s) are " + limits.too_many(cases, limits.ENVELOPE_CASES))
+        if env.step is not None and window_end(p) / env.step > limits.BATCH_STEPS.value:
+            fail("envelope.step", f"the window of {window_end(p):g} s takes "
+                 + limits.too_many(window_end(p) / env.step, limits.BATCH_STEPS))
+    if p.design is not None:
+        tr = p.design.transcription
+        if tr.intervals > limits.INTERVALS.value:
+            fail("design.transcription.intervals", "asks for "
+                 + limits.too_many(tr.intervals, limits.INTERVALS))
+        if tr.max_refinements > limits.REFINEMENTS.value:
+            fail("design.transcription.max_refinements", "asks for "
+                 + limits.too_many(tr.max_refinements, limits.REFINEMENTS))
 
 
 def _check_bodies(p: Problem, fail: Fail) -> None:

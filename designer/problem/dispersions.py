@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from designer.problem import limits
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.suggest import did_you_mean
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
@@ -209,16 +210,19 @@ def parse(problem, fail) -> Dispersions | None:
         if q.path in seen:
             fail(f'dispersions."{q.source}"', f"disperses {q.path} again (also by \"{seen[q.path]}\")")
         seen[q.path] = q.source
-    samples = _integer(raw, "samples", DEFAULT_SAMPLES, 1, fail)
-    seed = _integer(raw, "seed", DEFAULT_SEED, 0, fail)
+    samples = _integer(raw, "samples", DEFAULT_SAMPLES, 1, fail, int(limits.SAMPLES.value))
+    seed = _integer(raw, "seed", DEFAULT_SEED, 0, fail, 2 ** 63 - 1)
     corr = _correlation(raw.get("correlation", []), [q.path for q in quantities], fail)
     return Dispersions(tuple(quantities), corr, samples, seed)
 
 
-def _integer(raw, key, default, least, fail) -> int:
+def _integer(raw, key, default, least, fail, most) -> int:
     v = raw.get(key, default)
     if isinstance(v, bool) or not isinstance(v, int) or v < least:
         fail(f"dispersions.{key}", f"must be an integer >= {least} (got {v!r})")
+    if v > most:
+        fail(f"dispersions.{key}", "asks for " + limits.too_many(v, limits.SAMPLES) if key == "samples"
+             else f"must be at most {most} (got {v})")
     return v
 
 

@@ -11,6 +11,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from designer.errors import ProblemError
+from designer.problem import limits
 from designer.problem import values as value_sets
 from designer.problem.checks import check_semantics
 from designer.problem.paths import NOT_PARAMETERS, editable_data, numeric_leaves, problem_data, set_path
@@ -37,15 +38,34 @@ def load_problem(path: str | Path) -> Problem:
         message names the file and the key path.
     """
     path = Path(path)
+    source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        if not path.is_file():
+            what = "a directory" if path.is_dir() else "missing" if not path.exists() else "special"
+            raise ProblemError("", f"not a file ({what}); give a TOML problem file", source)
+        size = path.stat().st_size
+        if size > limits.FILE_BYTES.value:
+            raise ProblemError("", "the file has " + limits.too_many(size, limits.FILE_BYTES),
+                               source)
+        raw = path.read_bytes()
     except OSError as exc:
-        raise ProblemError("", f"cannot read the file ({exc.strerror})", str(path)) from None
+        raise ProblemError("", f"cannot read the file ({exc.strerror})", source) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemError("", f"not UTF-8 text (byte {exc.start} is 0x{raw[exc.start]:02x}); "
+                               "TOML files are UTF-8", source) from None
+    if not text.strip():
+        raise ProblemError("", "the file is empty; a problem needs [problem], [core], "
+                               "[strapons] and [mechanism] (docs/problem-files.md)", source)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ProblemError("", f"not valid TOML: {exc}", str(path)) from None
-    return problem_from_dict(data, source=str(path))
+        raise ProblemError("", f"not valid TOML: {exc}", source) from None
+    except RecursionError:
+        raise ProblemError("", "not a problem file: tables or arrays nested too deeply", source) \
+            from None
+    return problem_from_dict(data, source=source)
 
 
 def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
@@ -56,7 +76,8 @@ def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
     problem = _validated(data, source)
     # every value a study sets passes the same checks, before any work
     for where, values in (*value_sets.scenario_sets(problem), *value_sets.axis_sets(problem),
-                          *value_sets.dispersion_sets(problem, problem.dispersion_spec())):
+                          *value_sets.dispersion_sets(problem, problem.dispersion_spec()),
+                          *value_sets.design_sets(problem)):
         with_values(problem, values, where)
     return problem
 
@@ -190,13 +211,24 @@ def _first_error(exc: ValidationError, data: dict, source: str) -> ProblemError:
         message = "missing required key"
     elif kind == "finite_number":
         message = f"must be a finite number (got {err.get('input')!r})"
+    elif kind == "too_long" and err["ctx"]["max_length"] > 3:  # a list, not a vector
+        n = len(err["input"]) if hasattr(err.get("input"), "__len__") else "more"
+        message = (f"has {n} entries: more than the limit of {err['ctx']['max_length']} "
+                   "(docs/problem-files.md, Limits)")
     else:
         message = err["msg"]
         if "input" in err and not isinstance(err["input"], dict):
-            message += f" (got {err['input']!r})"
+            message += f" (got {_short(repr(err['input']))})"
+        if kind == "less_than_equal":
+            message += " (docs/problem-files.md, Limits)"
         if err.get("ctx", {}).get("error") is not None and kind == "value_error":
             message = str(err["ctx"]["error"])
     more = len(errors) - 1
     if more:
         message += f" [and {more} more problem{'s' if more > 1 else ''} in the file]"
     return ProblemError(path, message, source)
+
+
+def _short(text: str, most: int = 80) -> str:
+    """``text`` cut to ``most`` characters (a message quotes the input)."""
+    return text if len(text) <= most else text[:most - 5] + " ...]"

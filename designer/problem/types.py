@@ -10,7 +10,10 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PlainValidator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PlainValidator
+
+from designer.problem import limits
+from designer.problem.limits import Limit
 
 # Scalar types
 
@@ -28,7 +31,7 @@ def _reject_bool(value: Any) -> Any:
 
 
 def _length_or_inf(value: Any) -> float:
-    """A positive length [m] or "inf" (an infinitely long core)."""
+    """A positive length [m] up to the limit, or "inf" (an infinitely long core)."""
     if isinstance(value, str) and value.strip().lower() in ("inf", "infinity"):
         return math.inf
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -38,13 +41,49 @@ def _length_or_inf(value: Any) -> float:
         raise ValueError("must be a finite number or \"inf\" (got nan)")
     if not value > 0:
         raise ValueError(f"must be > 0 (got {value:g})")
+    if not math.isinf(value):
+        _in(value, limits.SMALLEST_LENGTH.value, limits.LENGTH.value, limits.LENGTH)
     return value
+
+
+def _in(value: float, low: float, high: float, limit: Limit) -> float:
+    if not low <= value <= high:
+        raise ValueError(limits.out_of_range(value, low, high, limit))
+    return value
+
+
+def _within(limit: Limit, smallest: Limit | None = None, symmetric: bool = False):
+    """A check that a value lies inside ``limit`` (and above ``smallest``)."""
+    low = -limit.value if symmetric else (smallest.value if smallest else 0.0)
+
+    def check(v: float) -> float:
+        below = smallest is not None and v < smallest.value
+        return _in(v, low, limit.value, smallest if below else limit)
+
+    return AfterValidator(check)
 
 
 Real = Annotated[float, BeforeValidator(_reject_bool)]
 Positive = Annotated[float, BeforeValidator(_reject_bool), Field(gt=0)]
 NonNegative = Annotated[float, BeforeValidator(_reject_bool), Field(ge=0)]
 LengthOrInf = Annotated[float, PlainValidator(_length_or_inf)]
+# Magnitudes inside the documented limits (designer.problem.limits): the
+# sign rules above come first, with their own messages.
+Coordinate = Annotated[Real, _within(limits.LENGTH, symmetric=True)]  # m
+Length = Annotated[Positive, _within(limits.LENGTH, limits.SMALLEST_LENGTH)]  # m
+Distance = Annotated[NonNegative, _within(limits.LENGTH)]  # m, from 0
+Time = Annotated[NonNegative, _within(limits.TIME)]  # s
+Duration = Annotated[Positive, _within(limits.TIME)]  # s
+Mass = Annotated[Positive, _within(limits.MASS, limits.SMALLEST_MASS)]  # kg
+Force = Annotated[NonNegative, _within(limits.FORCE)]  # N
+SignedForce = Annotated[Real, _within(limits.FORCE, symmetric=True)]  # N
+Stiffness = Annotated[NonNegative, _within(limits.STIFFNESS)]  # N/m
+Angle = Annotated[Real, _within(limits.ANGLE, symmetric=True)]  # deg
+Rate = Annotated[Real, _within(limits.RATE, symmetric=True)]  # rad/s
+Speed = Annotated[Real, _within(limits.SPEED, symmetric=True)]  # m/s
+Factor = Annotated[NonNegative, _within(limits.FACTOR)]
+PositiveFactor = Annotated[Positive, _within(limits.FACTOR)]
+InertiaComponent = Annotated[Positive, _within(limits.INERTIA, limits.SMALLEST_INERTIA)]  # kg m^2
 Criterion = Literal["zone", "tips", "projection", "distance"]
 """The collision criteria (docs/conventions.md §3)."""
 
@@ -56,6 +95,11 @@ def zone_only() -> list[Criterion]:
 
 Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
 PositiveVec3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
+Point = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]  # m
+Inertia = Annotated[list[InertiaComponent], Field(min_length=3, max_length=3)]  # kg m^2
+Angles = Annotated[list[Angle], Field(min_length=3, max_length=3)]  # deg
+Rates = Annotated[list[Rate], Field(min_length=3, max_length=3)]  # rad/s
+Velocity = Annotated[list[Speed], Field(min_length=3, max_length=3)]  # m/s
 
 
 class StrictModel(BaseModel):

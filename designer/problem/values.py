@@ -98,10 +98,20 @@ def dispersion_sets(problem, spec: dispersions.Dispersions | None) -> Iterator[V
                {q.path: b[k] for q, b in zip(spec.quantities, bounds)})
 
 
+def design_sets(problem) -> Iterator[ValueSet]:
+    """Each design variable at its lower and at its upper bound (the
+    others at their start): the optimiser may go anywhere in between."""
+    if problem.design is None:
+        return
+    for i, v in enumerate(problem.design.variables):
+        for side, bound in (("lower", v.lower), ("upper", v.upper)):
+            yield (f"design.variables[{i}].{side} ({bound:g})", {path: bound for path in v.paths})
+
+
 def is_number(value) -> bool:
     """A finite real number (not a boolean, not a string)."""
     return (not isinstance(value, bool) and isinstance(value, (int, float, np.floating, np.integer))
             and math.isfinite(float(value)))
 
 
-__all__ = ["Z_MAX", "axis_sets", "dispersion_sets", "is_number", "scenario_sets", "support"]
+__all__ = ["Z_MAX", "axis_sets", "design_sets", "dispersion_sets", "is_number", "scenario_sets", "support"]

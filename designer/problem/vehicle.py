@@ -9,15 +9,29 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
+from designer.problem import limits
 from designer.problem.types import (
+    Angle,
+    Angles,
+    Coordinate,
     Criterion,
+    Distance,
+    Duration,
+    Factor,
+    Force,
+    Inertia,
+    Length,
     LengthOrInf,
-    NonNegative,
-    Positive,
-    PositiveVec3,
+    Mass,
+    Point,
+    PositiveFactor,
+    Rates,
     Real,
+    SignedForce,
+    Stiffness,
     StrictModel,
-    Vec3,
+    Time,
+    Velocity,
     zone_only,
 )
 
@@ -29,8 +43,8 @@ class ProblemSection(StrictModel):
     """``[problem]``: name and time window."""
 
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9._-]+$", min_length=1)]
-    duration: Positive
-    output_step: Positive
+    duration: Duration
+    output_step: Duration
     description: str = ""
 
 
@@ -42,30 +56,30 @@ class AttitudeTable(StrictModel):
     angles (B_0 coincides with C at t = 0).
     """
 
-    time: list[NonNegative] = Field(min_length=2)
-    angles_deg: list[Vec3] = Field(min_length=2)
+    time: list[Time] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
+    angles_deg: list[Angles] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
 
 
 class Core(StrictModel):
     """``[core]``: the core with everything that stays on it (body 0)."""
 
-    mass: Positive
-    inertia: PositiveVec3
-    diameter: Positive
+    mass: Mass
+    inertia: Inertia
+    diameter: Length
     forward_length: LengthOrInf = math.inf
     aft_length: LengthOrInf = math.inf
-    thrust: Real = 0.0
-    rates: Vec3 = [0.0, 0.0, 0.0]
+    thrust: SignedForce = 0.0
+    rates: Rates = [0.0, 0.0, 0.0]
     attitude_table: AttitudeTable | None = None
 
 
 class StraponThrust(StrictModel):
     """``[strapons.thrust]``: constant residual (tail-off) thrust."""
 
-    magnitude: NonNegative = 0.0
-    point: Vec3 = [0.0, 0.0, 0.0]
-    cant_deg: Real = 0.0
-    cant_azimuth_deg: Real = 0.0
+    magnitude: Force = 0.0
+    point: Point = [0.0, 0.0, 0.0]
+    cant_deg: Angle = 0.0
+    cant_azimuth_deg: Angle = 0.0
 
 
 PER_STRAPON_DEFAULTS = {
@@ -83,30 +97,33 @@ dispersions)."""
 class Strapons(StrictModel):
     """``[strapons]``: a ring of identical strap-ons (bodies 1..N)."""
 
-    count: Annotated[int, Field(strict=True, ge=1)]
-    radius: Positive
-    height: Real = 0.0
-    azimuth_deg: Real = 0.0
+    count: Annotated[int, Field(strict=True, ge=1, le=int(limits.STRAPONS.value))]
+    radius: Length
+    height: Coordinate = 0.0
+    azimuth_deg: Angle = 0.0
     separating: Literal["all"] | list[Annotated[int, Field(strict=True)]] = "all"
-    release_time: NonNegative = 0.0
-    mass: Positive
-    inertia: PositiveVec3
-    diameter: Positive
-    forward_length: Positive
-    aft_length: Positive
+    release_time: Time = 0.0
+    mass: Mass
+    inertia: Inertia
+    diameter: Length
+    forward_length: Length
+    aft_length: Length
     thrust: StraponThrust = StraponThrust()
-    release_delay: list[NonNegative] | None = None
-    spring_force_factor: list[Positive] | None = None
-    thrust_factor: list[NonNegative] | None = None
-    cant_error_deg: list[Real] | None = None
-    cant_azimuth_error_deg: list[Real] | None = None
+    release_delay: list[Time] | None = None
+    spring_force_factor: list[PositiveFactor] | None = None
+    thrust_factor: list[Factor] | None = None
+    cant_error_deg: list[Angle] | None = None
+    cant_azimuth_error_deg: list[Angle] | None = None
 
     @model_validator(mode="before")
     @classmethod
     def _per_strapon_defaults(cls, data: Any) -> Any:
         # per strap-on lists exist in every problem, so that a scenario or a
         # dispersion can name one strap-on's entry (strapons.release_delay.2)
-        if isinstance(data, dict) and isinstance(data.get("count"), int) and data["count"] >= 1:
+        # (only for a count within the limit: 2**63 copies would exhaust memory
+        # before the count's own check)
+        if isinstance(data, dict) and isinstance(data.get("count"), int) \
+                and 1 <= data["count"] <= limits.STRAPONS.value:
             data = dict(data)
             for key, default in PER_STRAPON_DEFAULTS.items():
                 data.setdefault(key, [default] * data["count"])
@@ -116,18 +133,19 @@ class Strapons(StrictModel):
 class ForceTable(StrictModel):
     """Tabulated spring force P(δ): linear between points, held at the ends."""
 
-    deflection: list[Real] = Field(min_length=2)
-    force: list[NonNegative] = Field(min_length=2)
+    deflection: list[Coordinate] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
+    force: list[Force] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
 
 
 class Spring(StrictModel):
     """``[[mechanism.springs]]``: one spring, repeated on every strap-on."""
 
-    core_point: Vec3
-    strapon_point: Vec3
-    compression: Real
-    stiffness: NonNegative | None = None
-    force_polynomial: list[Real] | None = Field(default=None, min_length=1)
+    core_point: Point
+    strapon_point: Point
+    compression: Coordinate
+    stiffness: Stiffness | None = None
+    force_polynomial: list[Real] | None = Field(default=None, min_length=1,
+                                                max_length=int(limits.POLYNOMIAL.value))
     force_table: ForceTable | None = None
 
     @property
@@ -143,24 +161,25 @@ class Spring(StrictModel):
 class Thruster(StrictModel):
     """``[[mechanism.thrusters]]``: one side thruster, on every strap-on."""
 
-    point: Vec3
-    thrust: NonNegative
-    cant_deg: Real = 90.0
-    cant_azimuth_deg: Real = 0.0
-    burn: tuple[NonNegative, NonNegative]
+    point: Point
+    thrust: Force
+    cant_deg: Angle = 90.0
+    cant_azimuth_deg: Angle = 0.0
+    burn: tuple[Time, Time]
 
 
 class Mechanism(StrictModel):
     """``[mechanism]``: black box, springs or side thrusters."""
 
     type: Literal["black_box", "springs", "thrusters"]
-    duration: NonNegative = 0.0
-    delta_velocity: Vec3 = [0.0, 0.0, 0.0]
-    delta_rate: Vec3 = [0.0, 0.0, 0.0]
-    delta_angle_deg: Vec3 = [0.0, 0.0, 0.0]
-    delta_position: Vec3 = [0.0, 0.0, 0.0]
-    springs: list[Spring] = Field(default_factory=list)
-    thrusters: list[Thruster] = Field(default_factory=list)
+    duration: Time = 0.0
+    delta_velocity: Velocity = [0.0, 0.0, 0.0]
+    delta_rate: Rates = [0.0, 0.0, 0.0]
+    delta_angle_deg: Angles = [0.0, 0.0, 0.0]
+    delta_position: Point = [0.0, 0.0, 0.0]
+    springs: list[Spring] = Field(default_factory=list, max_length=int(limits.SPRINGS.value))
+    thrusters: list[Thruster] = Field(default_factory=list,
+                                      max_length=int(limits.THRUSTERS.value))
 
 
 CRITERIA = ("zone", "tips", "projection", "distance")
@@ -170,16 +189,16 @@ class TipPair(StrictModel):
     """``[[clearance.tips]]``: a critical strap-on point and its core counterpart."""
 
     name: Annotated[str, Field(min_length=1)]
-    strapon_point: Vec3
-    core_point: Vec3
+    strapon_point: Point
+    core_point: Point
 
 
 class Clearance(StrictModel):
     """``[clearance]``: which criteria decide the outcome, and the margin."""
 
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
-    margin: NonNegative = 0.0
-    tips: list[TipPair] = Field(default_factory=list)
+    margin: Distance = 0.0
+    tips: list[TipPair] = Field(default_factory=list, max_length=int(limits.TIP_PAIRS.value))
 
 
 MECHANISM_KEYS = {

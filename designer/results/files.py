@@ -4,6 +4,7 @@ renamed, so a folder never holds a half-written result."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -42,20 +43,54 @@ def atomic_savefig(fig, path: Path) -> Path:
     """Save a matplotlib figure atomically."""
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, bbox_inches="tight"))
 
+MAX_NULLS_LISTED = 50
+"""Non-finite numbers listed one by one under ``null_values`` (then counted)."""
+
+
 def to_json(document: dict, compact: bool = False) -> str:
     """JSON text of a result document (numpy scalars and arrays allowed);
-    ``compact`` drops the indentation (large grids)."""
+    ``compact`` drops the indentation (large grids).
 
-    def default(o):
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, np.generic):
-            return o.item()
-        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
+    NaN and inf are not JSON: each is written as ``null`` and listed, by
+    key path, under ``"null_values"`` with what it was, so that the file
+    stays valid JSON and a reader sees why a number is missing.
+    """
+    nulls: dict[str, str] = {}
+    clean = _finite(document, "", nulls)
+    if nulls:
+        clean = {**clean, "null_values": {
+            "reason": "not a finite number (NaN or inf), written as null",
+            "values": nulls}}
     if compact:
-        return json.dumps(document, separators=(",", ":"), default=default) + "\n"
-    return json.dumps(document, indent=2, default=default) + "\n"
+        return json.dumps(clean, separators=(",", ":"), allow_nan=False) + "\n"
+    return json.dumps(clean, indent=2, allow_nan=False) + "\n"
+
+def _finite(o, path: str, nulls: dict):
+    """``o`` with numpy values as Python ones and non-finite floats as None
+    (recorded in ``nulls`` by key path)."""
+    if isinstance(o, dict):
+        return {k: _finite(v, f"{path}.{k}" if path else str(k), nulls) for k, v in o.items()}
+    if isinstance(o, np.ndarray):
+        bad = ~np.isfinite(o) if o.dtype.kind == "f" else np.zeros(o.shape, dtype=bool)
+        if not bad.any():
+            return o.tolist()
+        # one entry per array (a grid may hold millions)
+        nulls[path] = (f"{int(np.isnan(o).sum())} nan, {int(np.isinf(o).sum())} inf "
+                       f"of {o.size} entries")
+        return np.where(bad, None, o.astype(object)).tolist()
+    if isinstance(o, (list, tuple)):
+        return [_finite(v, f"{path}[{i}]", nulls) for i, v in enumerate(o)]
+    if isinstance(o, np.generic):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        if len(nulls) < MAX_NULLS_LISTED:
+            nulls[path] = str(o)
+        else:
+            nulls["more"] = str(int(nulls.get("more", "0")) + 1)
+        return None
+    if o is None or isinstance(o, (str, int, float, bool)):
+        return o
+    raise TypeError(f"not JSON serialisable: {type(o).__name__} at {path}")
 
 def trajectory_csv(times: np.ndarray, trajectory: np.ndarray, columns: list[str]) -> str:
     """``t,body,x1,...`` with one row per body per sample (docs/conventions.md §5)."""

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from designer.criteria import excursion, history, zone
+from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
 from designer.model.rotations import rot_x
 from designer.problem.load import with_values
@@ -119,7 +120,21 @@ def simulate(problem, *, rtol: float = RTOL, estimate_error: bool = True,
         fine = integrate(compiled, p, rtol)
         error = position_difference(traj, fine)
         traj = fine
-    return _result(problem, traj, error, rtol)
+    result = _result(problem, traj, error, rtol)
+    _require_finite(result)
+    return result
+
+def _require_finite(result: SimulationResult) -> None:
+    """A NaN clearance is no contact to ``<``: refuse it instead of a verdict."""
+    for entry in result.summary["strapons"]:
+        for name, v in entry["min_clearance"].items():
+            if entry["separating"] and not math.isfinite(v):
+                raise NonFiniteError(f"minimum {name} clearance", 1, 1,
+                                     f"strap-on {entry['number']}")
+    bad = ~np.isfinite(result.trajectory)
+    if bad.any():
+        raise NonFiniteError("trajectory", int(bad.sum()), bad.size,
+                             f"t = {result.times[np.argwhere(bad)[0][0]]:g} s")
 
 def position_difference(a: Trajectory, b: Trajectory) -> float:
     """Largest difference of any body's position at the samples [m]."""

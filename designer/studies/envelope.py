@@ -35,7 +35,7 @@ from tqdm import tqdm
 
 from designer.batch.evaluator import BatchEvaluator
 from designer.criteria import history
-from designer.errors import ProblemError
+from designer.errors import NonFiniteError, ProblemError
 from designer.problem import scenarios as scenario_module
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
@@ -167,6 +167,12 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     S, n1, n2 = len(scenarios), len(a), len(b)
     by_criterion = {c: sweep[f"min_{c}"].reshape(S, n1, n2) for c in criteria}
     field_min = np.min(np.stack(list(by_criterion.values())), axis=0)
+    bad = ~np.isfinite(field_min)
+    if bad.any():  # NaN >= margin is False: an unsafe point that is no verdict
+        s, i, j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        raise NonFiniteError("minimum clearance", int(bad.sum()), bad.size,
+                             f"{axes[0]['path']} = {a[i]:g}, {axes[1]['path']} = {b[j]:g}, "
+                             f"scenario {s + 1}")
     safe = field_min >= margin
     common = np.all(safe, axis=0)
 

@@ -45,7 +45,7 @@ from tqdm import tqdm
 
 from designer import criteria as clearance
 from designer.batch.evaluator import BatchEvaluator
-from designer.errors import ProblemError
+from designer.errors import NonFiniteError, ProblemError
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
@@ -296,6 +296,11 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
     criteria, margin, n = job["criteria"], job["margin"], job["samples"]
     arrays = {k: v for k, v in arrays.items() if not k.startswith("__")}
     mins = np.stack([arrays[f"min_{c}"] for c in criteria])
+    for c, m in zip(criteria, mins):  # NaN < margin is False: it would count as clear
+        bad = ~np.isfinite(m)
+        if bad.any():
+            raise NonFiniteError(f"minimum {c} clearance", int(bad.sum()), n,
+                                 f"sample {int(np.argmax(bad))}")
     arrays["worst"] = worst = mins.min(axis=0)
     per = {}
     for c in criteria:

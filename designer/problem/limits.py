@@ -1,0 +1,83 @@
+"""The documented limits of a problem file (docs/problem-files.md, Limits).
+
+Each is generous for any real vehicle and small enough that the largest
+problem they allow runs within the documented time and memory
+(tests/integration/test_limits.py), so that an absurd size or magnitude is
+refused at validation (exit 2, the key path named) instead of hanging,
+exhausting memory or overflowing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Limit:
+    """One limit: its value, unit and why it is where it is."""
+
+    value: float
+    unit: str
+    reason: str
+
+    def text(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{number(self.value)}{unit} ({self.reason})"
+
+
+# magnitudes
+LENGTH = Limit(1000.0, "m", "no launch vehicle is larger than about 120 m")
+SMALLEST_LENGTH = Limit(1e-3, "m", "a body or a spring stroke below a millimetre is no hardware")
+TIME = Limit(3600.0, "s", "a separation is over in seconds; an hour is generous")
+MASS = Limit(1e7, "kg", "a Saturn V at lift-off was 2.9e6 kg")
+SMALLEST_MASS = Limit(1.0, "kg", "lighter bodies make the equations stiff, not a strap-on")
+INERTIA = Limit(1e10, "kg m^2", "a 1e7 kg body 60 m long has about 3e9 kg m^2")
+SMALLEST_INERTIA = Limit(1e-3, "kg m^2", "lighter bodies make the equations stiff")
+FORCE = Limit(1e8, "N", "the largest rocket engines give under 1e7 N")
+STIFFNESS = Limit(1e10, "N/m", "a steel rod 1 m long and 0.1 m thick is 1.6e9 N/m")
+RATE = Limit(10.0, "rad/s", "about 570 deg/s; a vehicle tumbling faster has failed")
+SPEED = Limit(1000.0, "m/s", "separation mechanisms give a few m/s")
+ANGLE = Limit(360.0, "deg", "one turn")
+FACTOR = Limit(100.0, "", "a dispersion factor is near 1")
+
+# sizes
+OUTPUT_SAMPLES = Limit(100_000, "output steps", "the output grid from 0 to the end of the window: "
+                       "trajectory.csv stays under 300 MB with 13 bodies")
+STRAPONS = Limit(12, "strap-ons", "real rings have 2 to 9; each strap-on adds 13 states, and "
+                 "the compile time grows with their square")
+SPRINGS = Limit(16, "springs per strap-on", "real designs use 2 to 4")
+THRUSTERS = Limit(16, "thrusters per strap-on", "real designs use 1 to 4")
+TIP_PAIRS = Limit(64, "tip pairs", "each pair is one more clearance function per strap-on")
+TABLE_ROWS = Limit(1000, "rows", "a table at 1 ms over a second; each row is a branch of the "
+                   "compiled model")
+POLYNOMIAL = Limit(10, "coefficients", "degree 9 already fits any measured spring")
+SCENARIOS = Limit(1000, "scenarios", "each scenario multiplies the work of a design, an "
+                  "envelope or a comparison")
+ENVELOPE_CASES = Limit(5_000_000, "cases", "grid points times scenarios: a 2001 x 2001 grid "
+                       "in one scenario, or 201 x 201 in 100")
+BATCH_STEPS = Limit(1_000_000, "steps", "the batch evaluator's fixed steps over the window")
+SAMPLES = Limit(1_000_000, "samples", "a probability of 1e-3 is then known to +/- 6e-5; "
+                "samples.csv stays under 1 GB")
+INTERVALS = Limit(1000, "intervals", "30 reach micrometres on the bundled designs; the NLP "
+                  "grows with intervals times scenarios")
+FILE_BYTES = Limit(10_000_000, "bytes", "a problem file at every other limit is under 1 MB")
+REFINEMENTS = Limit(8, "mesh refinements", "each one solves the NLP again")
+
+
+def number(x: float) -> str:
+    """A count or a limit as text: ``100,000``; ``1.5e+300`` past 1e12."""
+    if float(x).is_integer() and abs(x) < 1e12:
+        return f"{int(x):,}"
+    return f"{x:.4g}"
+
+
+def too_many(count: float, limit: Limit) -> str:
+    """The message for a size beyond its limit."""
+    return (f"{number(count)} {limit.unit}, more than the limit of {number(limit.value)} "
+            f"({limit.reason}; docs/problem-files.md, Limits)")
+
+
+def out_of_range(value: float, low: float, high: float, limit: Limit) -> str:
+    """The message for a magnitude outside its limits."""
+    return (f"must lie in [{low:g}, {high:g}] {limit.unit} (got {value:g}): "
+            f"{limit.reason} (docs/problem-files.md, Limits)")
