@@ -2,7 +2,7 @@
 
 Each is generous for any real vehicle and small enough that the largest
 problem they allow runs within the documented time and memory
-(tests/integration/test_limits.py), so that an absurd size or magnitude is
+(tests/unit/test_largest_problem.py), so that an absurd size or magnitude is
 refused at validation (exit 2, the key path named) instead of hanging,
 exhausting memory or overflowing.
 """
@@ -28,7 +28,8 @@ class Limit:
 # magnitudes
 LENGTH = Limit(1000.0, "m", "no launch vehicle is larger than about 120 m")
 SMALLEST_LENGTH = Limit(1e-3, "m", "a body or a spring stroke below a millimetre is no hardware")
-TIME = Limit(3600.0, "s", "a separation is over in seconds; an hour is generous")
+TIME = Limit(60.0, "s", "a separation is over in seconds; the integrator's steps grow with the "
+             "square of the window when a strap-on spins up")
 MASS = Limit(1e7, "kg", "a Saturn V at lift-off was 2.9e6 kg")
 SMALLEST_MASS = Limit(1.0, "kg", "lighter bodies make the equations stiff, not a strap-on")
 INERTIA = Limit(1e10, "kg m^2", "a 1e7 kg body 60 m long has about 3e9 kg m^2")
@@ -41,8 +42,8 @@ ANGLE = Limit(360.0, "deg", "one turn")
 FACTOR = Limit(100.0, "", "a dispersion factor is near 1")
 
 # sizes
-OUTPUT_SAMPLES = Limit(100_000, "output steps", "the output grid from 0 to the end of the window: "
-                       "trajectory.csv stays under 300 MB with 13 bodies")
+OUTPUT_SAMPLES = Limit(20_000, "output steps", "the output grid from 0 to the end of the window: "
+                       "13 bodies then simulate in about 1 GB")
 STRAPONS = Limit(12, "strap-ons", "real rings have 2 to 9; each strap-on adds 13 states, and "
                  "the compile time grows with their square")
 SPRINGS = Limit(16, "springs per strap-on", "real designs use 2 to 4")

@@ -42,7 +42,7 @@ from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.trajectory import compiled_model, integrate, schedule
-from designer.studies import region
+from designer.studies import memory, region
 from designer.studies.checkpoint import Checkpoint, fingerprint
 
 BLOCK = 16384
@@ -154,6 +154,10 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     a, b = axes[0]["values"], axes[1]["values"]
     timing = {}
 
+    # min, time and first contact per criterion, per case: 8 bytes each
+    memory.require(8.0 * 3 * len(criteria) * len(scenarios) * len(a) * len(b),
+                   f"{len(scenarios)} scenario(s) of {len(a)} x {len(b)} points", "envelope.axes",
+                   problem.source)
     evaluator = BatchEvaluator(problem, criteria, margin=margin, step=env.step, threads=threads)
     t0 = time.perf_counter()
     if env.step is None:

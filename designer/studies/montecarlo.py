@@ -46,11 +46,13 @@ from tqdm import tqdm
 from designer import criteria as clearance
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import NonFiniteError, ProblemError
+from designer.problem import limits
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.run import simulate
+from designer.studies import memory
 from designer.studies.checkpoint import Checkpoint, fingerprint
 from designer.studies.engine import Engine, run_blocks
 
@@ -175,6 +177,15 @@ def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
     seed = int(spec.seed if seed is None else seed)
     if n < 1:
         raise ValueError(f"samples must be >= 1 (got {n})")
+    if n > limits.SAMPLES.value:
+        raise ProblemError("dispersions.samples", "asks for " + limits.too_many(n, limits.SAMPLES),
+                           problem.source)
+    # per sample: the dispersed values, min/time/first per criterion, the
+    # worst clearance and the peak moment (8 bytes each), and a line of
+    # samples.csv (about 12 characters a column)
+    columns = len(spec.quantities) + 3 * len(problem.clearance.criteria) + 2
+    memory.require(n * columns * (8.0 + 12.0), f"{n} samples of {columns} columns",
+                   "dispersions.samples", problem.source)
     engine = Engine.choose(workers, scheduler, threads)
     criteria, skipped = _batch_criteria(problem)
     data = editable_data(problem)
