@@ -9,17 +9,73 @@ file (nothing written), 1 anything else.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 from designer.errors import ProblemError
+from designer.problem import limits
+from designer.version import __version__
+
+
+class UsageError(Exception):
+    """A command line that cannot run (exit code 2, like argparse's own)."""
+
+
+def _count(least: int, most: float | None = None):
+    """An argparse type: an integer in ``[least, most]``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < least or (most is not None and value > most):
+            upper = f" and at most {limits.number(most)}" if most is not None else ""
+            raise argparse.ArgumentTypeError(f"must be at least {least}{upper} (got {value})")
+        return value
+
+    return parse
+
+
+def _output_folder(out: Path | None, default: Path) -> Path:
+    """The folder a command writes into, checked before any work: a folder
+    or nothing yet (not a file), and one this user may create or write."""
+    path = Path(out) if out is not None else default
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out {path}: is a file, not a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"--out {path}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {path}: {parent} is not writable")
+    return path
+
+
+def _output_file(out: Path | None, default: Path) -> Path:
+    """A file a command writes (``report --out``), checked like a folder."""
+    path = Path(out) if out is not None else default
+    if path.is_dir():
+        raise UsageError(f"--out {path}: is a folder, not a file")
+    _output_folder(path.parent, path.parent)
+    return path
+
+
+def _require_section(problem, section: str, command: str) -> None:
+    """A missing section is an invalid problem for this command (exit 2)."""
+    if getattr(problem, section) is None:
+        raise ProblemError(section, f"the problem has no [{section}] section; 'designer {command}' "
+                                    f"needs one (docs/problem-files.md)", problem.source)
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="designer",
         description="Design and verify strap-on booster separation systems.")
+    parser.add_argument("--version", action="version", version=f"designer {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     check = sub.add_parser("check", help="validate a problem file")
@@ -49,7 +105,8 @@ def _parser() -> argparse.ArgumentParser:
                           "checkpoint of an interrupted sweep")
     env.add_argument("--json", action="store_true", help="print envelope.json to standard output")
     env.add_argument("--no-figures", action="store_true", help="skip the figures")
-    env.add_argument("--threads", type=int, default=2, help="cores of the batch evaluator (default 2)")
+    env.add_argument("--threads", type=_count(1, 1024), default=2,
+                     help="cores of the batch evaluator (default 2)")
     env.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     cmp_ = sub.add_parser("compare", help="designs side by side (problem files or design.toml)")
@@ -61,14 +118,15 @@ def _parser() -> argparse.ArgumentParser:
 
     mc = sub.add_parser("montecarlo", help="Monte Carlo dispersions ([dispersions] section)")
     mc.add_argument("file", type=Path)
-    mc.add_argument("--samples", type=int, default=None,
+    mc.add_argument("--samples", type=_count(1, limits.SAMPLES.value), default=None,
                     help="number of samples (default [dispersions] samples)")
-    mc.add_argument("--seed", type=int, default=None, help="random seed (default [dispersions] seed)")
-    mc.add_argument("--workers", type=int, default=None,
+    mc.add_argument("--seed", type=_count(0, 2 ** 63 - 1), default=None,
+                    help="random seed (default [dispersions] seed)")
+    mc.add_argument("--workers", type=_count(1, 1024), default=None,
                     help="start a local Dask cluster of K single-threaded workers")
     mc.add_argument("--scheduler", default=None,
                     help="address of a running Dask scheduler (e.g. tcp://host:8786)")
-    mc.add_argument("--threads", type=int, default=2,
+    mc.add_argument("--threads", type=_count(1, 1024), default=2,
                     help="cores of a local run without Dask (default 2)")
     mc.add_argument("--out", type=Path, default=None,
                     help="output folder (default results/<problem name>/); holds the "
@@ -191,8 +249,8 @@ def _compare(args) -> int:
     from designer.studies.compare import print_comparison
 
     problems = [designer.load_problem(f) for f in args.files]  # all valid before any work
+    out = _output_folder(args.out, Path("results") / "comparison")
     result = designer.compare(problems)
-    out = args.out if args.out is not None else Path("results") / "comparison"
     _save_and_report(result, result.document, args, out, print_comparison)
     return 0
 
@@ -203,7 +261,12 @@ def _report(args) -> int:
     if not args.folder.is_dir():
         print(f"error: {args.folder}: not a results folder", file=sys.stderr)
         return 2
-    path = designer.report(args.folder, out=args.out)
+    out = _output_file(args.out, args.folder / "report.html")
+    try:
+        path = designer.report(args.folder, out=out)
+    except FileNotFoundError as exc:
+        print(f"error: {args.folder}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     print(f"report written to {path}")
     return 0
 
@@ -212,7 +275,8 @@ def _montecarlo(problem, args) -> int:
     import designer
     from designer.studies.montecarlo import print_montecarlo
 
-    out = args.out if args.out is not None else Path("results") / problem.name
+    _require_section(problem, "dispersions", "montecarlo")
+    out = _output_folder(args.out, Path("results") / problem.name)
     result = designer.montecarlo(problem, samples=args.samples, seed=args.seed,
                                  workers=args.workers, scheduler=args.scheduler,
                                  threads=args.threads, checkpoint=out,
@@ -235,7 +299,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{args.file}: valid ({problem.name}: {problem.strapons.count} strap-ons, "
                   f"mechanism {problem.mechanism.type})")
             return 0
-        out = args.out if args.out is not None else Path("results") / problem.name
+        if args.command in ("solve", "envelope"):
+            _require_section(problem, "design" if args.command == "solve" else "envelope",
+                             args.command)
+        if args.command != "montecarlo":
+            out = _output_folder(args.out, Path("results") / problem.name)
         if args.command == "simulate":
             result = designer.simulate(problem)
             _save_and_report(result, result.summary, args, out, _print_simulation)
@@ -261,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "montecarlo":
             return _montecarlo(problem, args)
-    except ProblemError as exc:
+    except (ProblemError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -231,4 +231,4 @@ def _first_error(exc: ValidationError, data: dict, source: str) -> ProblemError:
 
 def _short(text: str, most: int = 80) -> str:
     """``text`` cut to ``most`` characters (a message quotes the input)."""
-    return text if len(text) <= most else text[:most - 5] + " ...]"
+    return text if len(text) <= most else text[:most - 4] + " ..."

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
 from designer.problem import limits
 from designer.problem.types import (
@@ -39,10 +39,20 @@ from designer.problem.types import (
 # Sections
 
 
+def _folder_name(name: str) -> str:
+    if set(name) == {"."}:
+        raise ValueError(f"{name!r} is not a folder name of its own (results/{name} is not "
+                         "inside results/); use letters, digits, '.', '_' or '-'")
+    return name
+
+
 class ProblemSection(StrictModel):
     """``[problem]``: name and time window."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9._-]+$", min_length=1)]
+    # the folder results/<name>/: one path component, not "." or "..",
+    # short enough for every file system (255 bytes) with the temporary names
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9._-]+$", min_length=1, max_length=100),
+                    AfterValidator(_folder_name)]
     duration: Duration
     output_step: Duration
     description: str = ""

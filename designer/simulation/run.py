@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from html import escape
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, int
 TRAJECTORY_COLUMNS = ["x1", "x2", "x3", "theta1", "theta2", "theta3",
                       "v1", "v2", "v3", "w1", "w2", "w3"]
 
-@dataclass
+@dataclass(repr=False)
 class SimulationResult:
     """Everything one simulation produced, as numbers.
 
@@ -64,6 +65,48 @@ class SimulationResult:
     zone_boundary: tuple | None = None
     poses: np.ndarray | None = None
     excursion: dict | None = None
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (f"<SimulationResult {s['problem']}: {s['outcome']} ({', '.join(s['criteria'])}; "
+                f"margin {s['margin']:g} m), {len(self.times)} samples to {s['duration']:g} s, "
+                f"least clearance {self._least():.4g} m>")
+
+    def _least(self) -> float:
+        """Least clearance of any separating strap-on and criterion [m]."""
+        return min((v for e in self.summary["strapons"] if e["separating"]
+                    for v in e["min_clearance"].values()), default=math.nan)
+
+    def _repr_html_(self) -> str:
+        """A notebook's summary: outcome and each strap-on's minima."""
+        s = self.summary
+        crit = list(s["criteria"])
+        head = "".join(f"<th>{escape(c)} min (m) @ t (s)</th>" for c in crit)
+        rows = "".join(
+            f"<tr><td>{e['number']}</td>" + "".join(
+                f"<td>{e['min_clearance'][c]:.4f} @ {e['min_clearance_time'][c]:.4f}</td>"
+                for c in crit)
+            + f"<td>{escape(str((e['contact'] or {}).get('location', 'none')))}</td></tr>"
+            for e in s["strapons"] if e["separating"])
+        return (f"<p><b>{escape(s['problem'])}</b>: {escape(s['outcome'].upper())} "
+                f"(margin {s['margin']:g} m; {len(self.times)} samples to {s['duration']:g} s; "
+                f"peak mechanism moment on the core "
+                f"{s['core']['peak_disturbance_moment_magnitude']:.4g} N m)</p>"
+                f"<table><tr><th>strap-on</th>{head}<th>contact</th></tr>{rows}</table>")
+
+    def to_dataframe(self):
+        """The trajectory as a pandas DataFrame, the rows of
+        ``trajectory.csv`` (``t``, ``body``, then the columns); needs pandas,
+        which designer does not depend on."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_dataframe needs pandas (pip install pandas)") from None
+        K, nb, _ = self.trajectory.shape
+        frame = pd.DataFrame(self.trajectory.reshape(K * nb, -1), columns=TRAJECTORY_COLUMNS)
+        frame.insert(0, "body", np.tile(np.arange(nb), K))
+        frame.insert(0, "t", np.repeat(self.times, nb))
+        return frame
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``summary.json``, ``trajectory.csv`` and the figures

@@ -118,8 +118,10 @@ def _run_dask(engine: Engine, task, job, todo, finished) -> None:
 
     cluster = None
     if engine.kind == "dask-local":
+        # ":0", a free port: with None the scheduler's HTTP server still
+        # takes 8787 and warns when another cluster holds it
         cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.ERROR)
         client = Client(cluster)
     else:
         client = Client(engine.scheduler)

@@ -206,7 +206,7 @@ def test_existing_dask_cluster_by_address():
 
     problem = designer.load_problem(MC)
     a = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False)
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster:
         b = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False,
                                 scheduler=cluster.scheduler_address)
