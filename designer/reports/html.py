@@ -24,9 +24,12 @@ from __future__ import annotations
 import base64
 import csv
 import html
+import io
 import json
 import math
+import os
 import re
+import stat
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -238,9 +241,35 @@ def _caption(path: Path) -> str:
     words = _CAPTIONS.get(path.stem) or path.stem.replace("_", " ").replace("-", " ").capitalize()
     return f"{words} ({path.name})"
 
+def _regular(path: Path) -> bool:
+    """A regular file of the results folder itself: not a symlink, nor in a
+    symlinked subfolder (a results folder is untrusted input: a link named
+    comparison.md could point at any file of the machine)."""
+    try:
+        return (stat.S_ISREG(os.lstat(path).st_mode) and not path.parent.is_symlink())
+    except OSError:
+        return False
+
+
+def _read_bytes(path: Path) -> bytes:
+    """The bytes of a regular file, refusing a symlink even if one is put
+    in its place after :func:`_regular` said yes (O_NOFOLLOW)."""
+    if not _regular(path):
+        raise FileNotFoundError(f"{path}: not a regular file of the results folder")
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise FileNotFoundError(f"{path}: not a regular file")
+        return fh.read()
+
+
+def _read_text(path: Path) -> str:
+    return _read_bytes(path).decode("utf-8")
+
+
 def _figure(path: Path) -> str:
     """A figure embedded as a base64 data URI, with its caption."""
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    data = base64.b64encode(_read_bytes(path)).decode("ascii")
     caption = _caption(path)
     return (f'<figure><img src="data:{_MIME[path.suffix.lower()]};base64,{data}" '
             f'alt="{_e(caption)}"><figcaption>{_e(caption)}</figcaption></figure>')
@@ -261,9 +290,9 @@ def _figure_key(path: Path) -> tuple[int, str]:
 
 def _read_json(path: Path) -> dict:
     """A JSON document of the folder; {} when the file does not exist."""
-    if not path.is_file():
+    if not _regular(path):
         return {}
-    doc = json.loads(path.read_text(encoding="utf-8"))
+    doc = json.loads(_read_text(path))
     if not isinstance(doc, dict):
         raise TypeError(f"{path.name}: not a JSON object")
     return doc
@@ -273,9 +302,8 @@ def _toml_description(folder: Path) -> str | None:
     (``design.toml``, or a Monte Carlo run's ``worst/*.toml``)."""
     for path in sorted(folder.glob("*.toml")) + sorted(folder.glob("*/*.toml")):
         try:
-            with open(path, "rb") as fh:
-                desc = tomllib.load(fh).get("problem", {}).get("description")
-        except (OSError, tomllib.TOMLDecodeError, AttributeError):
+            desc = tomllib.loads(_read_text(path)).get("problem", {}).get("description")
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, AttributeError):
             continue
         if isinstance(desc, str) and desc.strip():
             return desc.strip()
@@ -488,10 +516,10 @@ def _mesh_table(doc: dict) -> str:
 
 def _design_toml(folder: Path) -> str:
     path = folder / "design.toml"
-    if not path.is_file():
+    if not _regular(path):
         return ""
     return (f"<details><summary>design.toml: the problem with the optimum filled in</summary>"
-            f"<pre>{_e(path.read_text(encoding='utf-8'))}</pre></details>")
+            f"<pre>{_e(_read_text(path))}</pre></details>")
 
 def _design(folder: Path, doc: dict) -> list[str]:
     """Body of the design section (``design.json``, ``design.toml``)."""
@@ -679,8 +707,7 @@ def markdown_to_html(text: str) -> str:
 
 def _csv_table(path: Path) -> str:
     """HTML table of a CSV file (first row the header)."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = [r for r in csv.reader(fh) if r]
+    rows = [r for r in csv.reader(io.StringIO(_read_text(path), newline="")) if r]
     return _table(rows[0], rows[1:]) if rows else ""
 
 def _comparison(folder: Path, doc: dict) -> list[str]:
@@ -691,9 +718,9 @@ def _comparison(folder: Path, doc: dict) -> list[str]:
     head = [_verdict(f"{len(designs)} designs compared" + (": " + ", ".join(names) if names else ""),
                      None)] if designs else []
     md, table = folder / "comparison.md", folder / "comparison.csv"
-    if md.is_file():
-        return head + [markdown_to_html(md.read_text(encoding="utf-8"))]
-    if table.is_file():
+    if _regular(md):
+        return head + [markdown_to_html(_read_text(md))]
+    if _regular(table):
         return head + [_csv_table(table)]
     return head + [_p("No comparison.md or comparison.csv to show.", "warning")]
 
@@ -770,7 +797,7 @@ def _worst_table(folder: Path, doc: dict) -> str:
         if not isinstance(w, dict):
             continue
         file = w.get("file")
-        missing = bool(file) and not (folder / str(file)).is_file()
+        missing = bool(file) and not _regular(folder / str(file))
         rows.append([_fmt(w.get("sample")), _fmt(file) + (" (missing)" if missing else ""),
                      _fmt(w.get("batch_min_clearance"), ".4f"),
                      _fmt(w.get("simulated_min_clearance"), ".4f"), _fmt(w.get("outcome"))])
@@ -806,7 +833,7 @@ class _Kind:
     build: Callable[[Path, dict], list[str]]
 
     def present(self, folder: Path) -> bool:
-        return any((folder / m).is_file() for m in self.markers)
+        return any(_regular(folder / m) for m in self.markers)
 
 _SIMULATION_FIGURES = {"clearance", "zone", "tips", "projection", "excursion", "snapshots",
                        "separation", "core_disturbance"}
@@ -831,7 +858,7 @@ def _assign_figures(folder: Path, kinds: list[_Kind]) -> tuple[dict[str, list[Pa
     """Figures of the folder by kind: each to the first kind that owns its
     name, or to the only kind present; the rest returned apart."""
     figures = sorted(p for p in folder.iterdir()
-                     if p.is_file() and p.suffix.lower() in _MIME and not p.name.startswith("."))
+                     if _regular(p) and p.suffix.lower() in _MIME and not p.name.startswith("."))
     by_kind: dict[str, list[Path]] = {k.key: [] for k in kinds}
     other = []
     for path in figures:
@@ -863,7 +890,7 @@ def _files_section(folder: Path, skip: Path) -> str:
     rows = []
     for path in sorted(folder.rglob("*")):
         rel = path.relative_to(folder)
-        if not path.is_file() or any(part.startswith(".") for part in rel.parts):
+        if not _regular(path) or any(part.startswith(".") for part in rel.parts):
             continue
         if path.resolve() == skip:
             continue

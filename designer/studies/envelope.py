@@ -96,6 +96,8 @@ class EnvelopeResult:
     specification: dict | None
     margin: float
     labels: list = field(default_factory=list)
+    checkpoint: Checkpoint | None = None
+    """The sweep's checkpoint, removed once :meth:`save` has written everything."""
 
     def json(self) -> str:
         """``envelope.json``'s text: compact (the grids are large), one line."""
@@ -110,6 +112,8 @@ class EnvelopeResult:
             from designer.plots.envelope import envelope_figures
 
             written += envelope_figures(self, directory)
+        if self.checkpoint is not None:  # only now is nothing of the run left to lose
+            self.checkpoint.remove()
         return written
 
 def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | None = None,
@@ -122,8 +126,10 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
         With an ``[envelope]`` section.
     checkpoint : str or Path, optional
         Folder of the sweep's checkpoint file (the output folder); a
-        checkpoint of the same sweep found there is resumed. None: no
-        checkpoint.
+        checkpoint of the same sweep found there is resumed (a damaged one
+        is set aside with a warning and redone), and kept until the
+        result's :meth:`EnvelopeResult.save` has written every file. None:
+        no checkpoint.
     progress : bool, optional
         Show a progress bar (default: when standard error is a terminal).
     threads : int
@@ -166,7 +172,8 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     timing["step_choice_and_compile"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    sweep, resumed = _sweep(evaluator, axes, scenarios, problem, criteria, margin, checkpoint, progress)
+    sweep, resumed, ck = _sweep(evaluator, axes, scenarios, problem, criteria, margin, checkpoint,
+                                progress)
     timing["sweep"] = time.perf_counter() - t0
     S, n1, n2 = len(scenarios), len(a), len(b)
     by_criterion = {c: sweep[f"min_{c}"].reshape(S, n1, n2) for c in criteria}
@@ -229,7 +236,7 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
         "timing_s": timing,
     }
     return EnvelopeResult(problem, doc, axes, scenarios, field_min, by_criterion, safe, common,
-                          boundaries, common_boundary, spec, margin, labels)
+                          boundaries, common_boundary, spec, margin, labels, checkpoint=ck)
 
 # --------------------------------------------------------------------------
 # sweep
@@ -248,7 +255,8 @@ def _case_values(axes, scenarios, index: np.ndarray) -> dict:
 
 def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progress):
     """Minimum clearance and its time per criterion for every case, by
-    checkpointed blocks. Returns (arrays, number of blocks resumed)."""
+    checkpointed blocks. Returns (arrays, number of blocks resumed, the
+    checkpoint or None)."""
 
     S, n1, n2 = len(scenarios), len(axes[0]["values"]), len(axes[1]["values"])
     total = S * n1 * n2
@@ -262,9 +270,10 @@ def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progre
         key = fingerprint(VERSION, problem_data(problem), criteria, margin,
                           [ax["values"] for ax in axes], [ax["path"] for ax in axes], scenarios,
                           evaluator.step, block)
-        ck = Checkpoint(Path(folder) / CHECKPOINT_NAME, key)
+        ck = Checkpoint(Path(folder) / CHECKPOINT_NAME, key,
+                        check=lambda count, saved: _check_saved(count, saved, names, total, block))
         loaded = ck.load()
-        if loaded is not None and set(loaded[1]) == set(names):
+        if loaded is not None:
             done, arrays = loaded
     resumed = done
     bar = _progress_bar(total, done * block, progress)
@@ -285,14 +294,32 @@ def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progre
                                                          np.nanmin(np.where(np.isnan(fb), np.inf, fb),
                                                                    axis=1))
             done = blk + 1
-            if ck is not None and done < nblocks:
+            if ck is not None:  # the last block too: kept until the results are saved
                 ck.save(done, arrays)
     finally:
         if bar is not None:
             bar.close()
-    if ck is not None:
-        ck.remove()  # the sweep is complete: its results go into envelope.json
-    return arrays, resumed
+    return arrays, resumed, ck
+
+
+def _check_saved(count: int, saved: dict, names: list, total: int, block: int) -> str | None:
+    """Why a checkpoint's arrays do not fit this sweep (None when they do):
+    the same arrays of ``total`` cases, a block count in range, finite
+    clearances and non-negative times in the finished blocks."""
+    blocks = math.ceil(total / block)
+    if not 0 <= count <= blocks:
+        return f"a count of {count} finished blocks (the sweep has {blocks})"
+    if set(saved) != set(names):
+        return f"arrays {sorted(saved)}, not the sweep's {sorted(names)}"
+    for name, a in saved.items():
+        if a.shape != (total,) or a.dtype != np.float64:
+            return f"'{name}' has shape {a.shape} and type {a.dtype}, not ({total},) float64"
+        finished = a[:min(total, count * block)]
+        if name.startswith("min_") and not np.all(np.isfinite(finished)):
+            return f"'{name}' holds NaN or inf in finished blocks"
+        if name.startswith("time_") and not np.all(finished >= 0):
+            return f"'{name}' holds negative times in finished blocks"
+    return None
 
 def block_size(evaluator) -> int:
     """Cases per checkpointed block: about :data:`BLOCK_WORK` RK4 steps (a

@@ -91,6 +91,8 @@ class MonteCarloResult:
     values: dict
     arrays: dict
     worst_files: dict = field(default_factory=dict)
+    checkpoint: Checkpoint | None = None
+    """The run's checkpoint, removed once :meth:`save` has written everything."""
 
     def json(self) -> str:
 
@@ -109,6 +111,8 @@ class MonteCarloResult:
             from designer.plots.montecarlo import montecarlo_figures
 
             written += montecarlo_figures(self, directory)
+        if self.checkpoint is not None:  # only now is nothing of the run left to lose
+            self.checkpoint.remove()
         return written
 
     def samples_csv(self) -> str:
@@ -151,7 +155,8 @@ def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
         Cores of a run in this process (no Dask).
     checkpoint : path, optional
         Folder of the checkpoint file (``.montecarlo-checkpoint.npz``),
-        removed when the run completes.
+        kept until the result's :meth:`MonteCarloResult.save` has written
+        every file (a damaged one is set aside with a warning and redone).
     progress : bool or callable, optional
         A progress bar (default: when standard error is a terminal), or a
         callable given the number of samples of each finished block.
@@ -208,7 +213,8 @@ def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
     done = np.zeros(blocks, dtype=bool)
     store = None
     if checkpoint is not None:
-        store = Checkpoint(Path(checkpoint) / ".montecarlo-checkpoint.npz", job["key"])
+        store = Checkpoint(Path(checkpoint) / ".montecarlo-checkpoint.npz", job["key"],
+                           check=lambda count, saved: _check_saved(count, saved, arrays, blocks, block))
         loaded = store.load()
         if loaded is not None:
             _, saved = loaded
@@ -236,9 +242,34 @@ def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
         "setup": setup, "samples": run_time,
         "samples_per_s": (n - initial) / run_time if run_time > 0 and n > initial else None,
         "total": time.perf_counter() - start_time}
-    if store is not None:
-        store.remove()
+    result.checkpoint = store  # removed by result.save(), once the files are written
     return result
+
+
+def _check_saved(count: int, saved: dict, arrays: dict, blocks: int, block: int) -> str | None:
+    """Why a checkpoint's arrays do not fit this run (None when they do):
+    the same arrays and shapes, a done flag per block matching the count,
+    finite clearances and moments in the finished blocks."""
+    done = saved.get("__done__")
+    if done is None or done.shape != (blocks,) or done.dtype != bool:
+        return f"its block flags do not fit the run's {blocks} blocks"
+    if not 0 <= count <= blocks or int(done.sum()) != count:
+        return f"a count of {count} finished blocks for {int(done.sum())} flags"
+    names = set(saved) - {"__done__"}
+    if names != set(arrays):
+        return f"arrays {sorted(names)}, not the run's {sorted(arrays)}"
+    n = len(arrays["core_moment_peak"])
+    for name, a in saved.items():
+        if name != "__done__" and (a.shape != (n,) or a.dtype != np.float64):
+            return f"'{name}' has shape {a.shape} and type {a.dtype}, not ({n},) float64"
+    if count:
+        rows = np.repeat(done, block)[:n]
+        for name, a in saved.items():
+            if name.startswith(("min_", "core_moment")) and not np.all(np.isfinite(a[rows])):
+                return f"'{name}' holds NaN or inf in finished blocks"
+            if name.startswith("time_") and not np.all(a[rows] >= 0):
+                return f"'{name}' holds negative times in finished blocks"
+    return None
 
 # --------------------------------------------------------------------------
 # blocks (run wherever the engine puts them)

@@ -150,6 +150,8 @@ def test_checkpoint_resume_is_identical(tmp_path, monkeypatch):
     resumed = designer.envelope(problem, checkpoint=tmp_path, progress=False)
     assert resumed.document["resumed_blocks"] == 2
     assert sweep_calls[:3] == [40, 40, 2]  # blocks 3..5 only, then the refinements
+    assert ck.exists()  # kept until the results are saved
+    resumed.save(tmp_path / "out", figures=False)
     assert not ck.exists()
     monkeypatch.setattr(BatchEvaluator, "evaluate", original)
     fresh = designer.envelope(problem, progress=False)

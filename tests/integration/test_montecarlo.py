@@ -232,7 +232,9 @@ def test_resume_after_interruption_equals_uninterrupted(tmp_path):
                                   progress=False)
     assert resumed.document["resumed_blocks"] == 2
     _arrays_equal(whole.arrays, resumed.arrays)
-    assert not (tmp_path / ".montecarlo-checkpoint.npz").exists()  # removed when complete
+    assert (tmp_path / ".montecarlo-checkpoint.npz").exists()  # kept until the results are saved
+    resumed.save(tmp_path, figures=False)
+    assert not (tmp_path / ".montecarlo-checkpoint.npz").exists()
 
 
 def test_cli_run_and_worst_case_replays_exactly(tmp_path):
