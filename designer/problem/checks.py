@@ -101,6 +101,13 @@ def _check_sizes(p: Problem, fail: Fail) -> None:
             fail("envelope.step", f"the window of {window_end(p):g} s takes "
                  + limits.too_many(window_end(p) / env.step, limits.BATCH_STEPS))
     if p.design is not None:
+        if p.design.margin is not None and p.design.margin > limits.LENGTH.value:
+            fail("design.margin", limits.out_of_range(p.design.margin, 0.0, limits.LENGTH.value,
+                                                      limits.LENGTH))
+        for i, v in enumerate(p.design.variables):
+            if v.scale is not None and v.scale > limits.SCALE.value:
+                fail(f"design.variables[{i}].scale", limits.out_of_range(
+                    v.scale, 0.0, limits.SCALE.value, limits.SCALE))
         tr = p.design.transcription
         if tr.intervals > limits.INTERVALS.value:
             fail("design.transcription.intervals", "asks for "

@@ -29,7 +29,7 @@ from pydantic import Field, field_validator
 
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.suggest import not_a_key
-from designer.problem.types import Real, StrictModel
+from designer.problem.types import Distance, Duration, Real, StrictModel
 
 SYMBOLIC_CRITERIA = ("zone", "tips", "projection")
 """Criteria the batch evaluator can sweep (``distance`` is numeric)."""
@@ -103,13 +103,13 @@ class Envelope(StrictModel):
     axes: list[Axis] = Field(min_length=2, max_length=2)
     criteria: list[Literal["zone", "tips", "projection", "distance"]] | None = Field(
         default=None, min_length=1)
-    margin: Annotated[Real, Field(ge=0)] | None = None
+    margin: Distance | None = None
     center: tuple[Real, Real] | None = None
     boundary_iterations: Annotated[int, Field(strict=True, ge=1, le=40)] = 14
     verify_points: Annotated[int, Field(strict=True, ge=4, le=400)] = 16
     max_shrink: Annotated[int, Field(strict=True, ge=0, le=50)] = 10
     shrink_factor: Annotated[Real, Field(gt=0, lt=1)] = 0.9
-    step: Annotated[Real, Field(gt=0)] | None = None
+    step: Duration | None = None
 
 
 def check(problem, fail) -> None:

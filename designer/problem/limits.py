@@ -40,6 +40,8 @@ RATE = Limit(10.0, "rad/s", "about 570 deg/s; a vehicle tumbling faster has fail
 SPEED = Limit(1000.0, "m/s", "separation mechanisms give a few m/s")
 ANGLE = Limit(360.0, "deg", "one turn")
 FACTOR = Limit(100.0, "", "a dispersion factor is near 1")
+SCALE = Limit(1e12, "", "a design variable's typical magnitude, in its key's unit: beyond every "
+              "limit above")
 
 # sizes
 OUTPUT_SAMPLES = Limit(20_000, "output steps", "the output grid from 0 to the end of the window: "

@@ -207,6 +207,8 @@ def _first_error(exc: ValidationError, data: dict, source: str) -> ProblemError:
             fields = list(parent.model_fields)
             hint = did_you_mean(str(loc[-1]), fields, cutoff=0.6)
             message += hint or f"; expected one of: {', '.join(fields)}"
+    elif kind == "missing" and loc and isinstance(loc[-1], int):  # a short fixed-length list
+        message = f"entry {loc[-1]} is missing: the list is too short"
     elif kind == "missing":
         message = "missing required key"
     elif kind == "finite_number":

@@ -30,7 +30,7 @@ def scenario_sets(problem) -> Iterator[ValueSet]:
     if problem.scenarios is None:
         return
     for k, row in enumerate(scenarios.expand(problem)):
-        yield f"scenarios (scenario {k + 1}: {scenarios.label(row)})", row
+        yield f"scenarios (scenario {k + 1}: {_full_label(row)})", row
 
 
 def axis_sets(problem) -> Iterator[ValueSet]:
@@ -55,8 +55,13 @@ def axis_sets(problem) -> Iterator[ValueSet]:
             where = (f"envelope.axes[{ia}].range ({sa} end {va:g}) with "
                      f"envelope.axes[{ib}].range ({sb} end {vb:g})")
             if row:
-                where += f" in scenario {k + 1} ({scenarios.label(row)})"
+                where += f" in scenario {k + 1} ({_full_label(row)})"
             yield where, {**row, **a, **b}
+
+
+def _full_label(row: dict[str, float]) -> str:
+    """A scenario's values with their whole key paths (for messages)."""
+    return ", ".join(f'"{k}" = {v:g}' for k, v in row.items())
 
 
 Z_MAX = -float(special.ndtri(2.0 ** -54))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, Field, model_validator
+from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 
 from designer.problem import limits
 from designer.problem.types import (
@@ -37,6 +37,20 @@ from designer.problem.types import (
 
 # --------------------------------------------------------------------------
 # Sections
+
+
+def _separating(value: Any) -> Any:
+    # one message for both forms (pydantic's union would report the "all"
+    # branch for a list with one bad entry)
+    if value == "all":
+        return value
+    if isinstance(value, list):
+        for i, n in enumerate(value):
+            if isinstance(n, bool) or not isinstance(n, int):
+                raise ValueError(f"entry [{i}] is not a strap-on number (got {n!r}): give "
+                                 '"all" or numbers 1..count')
+        return value
+    raise ValueError(f'must be "all" or a list of strap-on numbers 1..count (got {value!r})')
 
 
 def _folder_name(name: str) -> str:
@@ -111,7 +125,7 @@ class Strapons(StrictModel):
     radius: Length
     height: Coordinate = 0.0
     azimuth_deg: Angle = 0.0
-    separating: Literal["all"] | list[Annotated[int, Field(strict=True)]] = "all"
+    separating: Annotated[Literal["all"] | list[int], BeforeValidator(_separating)] = "all"
     release_time: Time = 0.0
     mass: Mass
     inertia: Inertia
