@@ -48,9 +48,9 @@ def _separating(value: Any) -> Any:
         for i, n in enumerate(value):
             if isinstance(n, bool) or not isinstance(n, int):
                 raise ValueError(f"entry [{i}] is not a strap-on number (got {n!r}): give "
-                                 '"all" or numbers 1..count')
+                                 "'all' or numbers 1..count")
         return value
-    raise ValueError(f'must be "all" or a list of strap-on numbers 1..count (got {value!r})')
+    raise ValueError(f"must be 'all' or a list of strap-on numbers 1..count (got {value!r})")
 
 
 def _folder_name(name: str) -> str:
