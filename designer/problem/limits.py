@@ -30,9 +30,11 @@ LENGTH = Limit(1000.0, "m", "no launch vehicle is larger than about 120 m")
 SMALLEST_LENGTH = Limit(1e-3, "m", "a body or a spring stroke below a millimetre is no hardware")
 TIME = Limit(60.0, "s", "a separation is over in seconds; the integrator's steps grow with the "
              "square of the window when a strap-on spins up")
-MASS = Limit(1e7, "kg", "a Saturn V at lift-off was 2.9e6 kg")
+MASS = Limit(1e13, "kg", "a Saturn V at lift-off was 2.9e6 kg; a 1e12 kg body stands in for an "
+             "immovable one (tests/integration/test_compare.py)")
 SMALLEST_MASS = Limit(1.0, "kg", "lighter bodies make the equations stiff, not a strap-on")
-INERTIA = Limit(1e10, "kg m^2", "a 1e7 kg body 60 m long has about 3e9 kg m^2")
+INERTIA = Limit(1e15, "kg m^2", "a 1e7 kg body 60 m long has about 3e9 kg m^2; an immovable "
+                "stand-in 1e14 kg m^2")
 SMALLEST_INERTIA = Limit(1e-3, "kg m^2", "lighter bodies make the equations stiff")
 FORCE = Limit(1e8, "N", "the largest rocket engines give under 1e7 N")
 STIFFNESS = Limit(1e10, "N/m", "a steel rod 1 m long and 0.1 m thick is 1.6e9 N/m")

@@ -208,14 +208,10 @@ def test_cli_sample_exits_2_without_traceback_and_writes_nothing(fuzz, tmp_path)
     for kind, (name, data) in sorted(samples.items()):
         folder = tmp_path / kind.replace(" ", "-")
         folder.mkdir()
-        (folder / "p.toml").write_text(tomlkit.dumps(_toml_safe(data)), encoding="utf-8")
+        (folder / "p.toml").write_text(tomlkit.dumps(data), encoding="utf-8")  # nan, inf: TOML
         res = subprocess.run([sys.executable, "-m", "designer", "simulate", "p.toml"], cwd=folder,
                              env=env, capture_output=True, text=True, timeout=120)
         assert res.returncode == 2, (kind, name, res.stderr)
         assert "Traceback" not in res.stderr and res.stderr.startswith("error: p.toml: ")
         assert sorted(p.name for p in folder.iterdir()) == ["p.toml"], (kind, name)
 
-
-def _toml_safe(data):
-    """TOML has nan and inf; tomlkit writes them as such."""
-    return data

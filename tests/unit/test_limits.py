@@ -77,7 +77,7 @@ CASES = [
      "strapons.thrust.point[0]", "1000"),
     ("spring point 1e308 m", SPRINGS, ("mechanism", "springs", 0, "strapon_point"),
      [1e308, -0.5, 0.0], "mechanism.springs[0].strapon_point[0]", "1000"),
-    ("mass 1e30 kg", THRUSTERS, ("core", "mass"), 1e30, "core.mass", "1e+07"),
+    ("mass 1e30 kg", THRUSTERS, ("core", "mass"), 1e30, "core.mass", "1e+13"),
     ("thrust 1e12 N", THRUSTERS, ("mechanism", "thrusters", 0, "thrust"), 1e12,
      "mechanism.thrusters[0].thrust", "1e+08"),
     ("polynomial force", SPRINGS, ("mechanism", "springs", 0),
