@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from designer import criteria as clearance
-from designer.errors import SolverError
+from designer.errors import ProblemError, SolverError
 from designer.model.dynamics import SeparationModel
 from designer.native.compile import FastCall, native_library
 from designer.native.driver import SegmentDriver, _library, dense_states
@@ -374,6 +374,11 @@ class Trajectory:
         t = np.minimum(t[(t >= 0) & (t <= self.end + 1e-9)], self.end)
         return np.unique(t)
 
+STEP_MEMORY = 2 ** 29
+"""bytes, the most the accepted steps' dense output may take (a run that
+would need more is refused, exit 2)."""
+
+
 def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
               use_driver: bool = True) -> Trajectory:
     """Integrate one run of the hybrid model.
@@ -393,6 +398,9 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
     ------
     SolverError
         The step size collapsed (a stiff or singular configuration).
+    ProblemError
+        The window needs more steps than :data:`STEP_MEMORY` holds (path
+        ``problem.duration``).
     """
     model = compiled.model
     sched = schedule(model, p)
@@ -411,6 +419,9 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
     released: set[int] = set()
     h_try = min(0.05, sched.end)
 
+    # the steps' dense output (state and 7 stages) is kept: bound its memory
+    # (issue 16: a strap-on spun up by a large torque needs ever more steps)
+    budget = int(STEP_MEMORY / (8 * 8 * nx))
     for g, t in enumerate(grid[:-1]):
         for j, tr in sched.release.items():
             if j not in released and abs(tr - t) <= _MERGE:
@@ -424,6 +435,13 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
         t_next = grid[g + 1]
         mode = time_modes(model, sched, 0.5 * (t + t_next), mode)
         while t < t_next - _MERGE:
+            if steps.count > budget:
+                raise ProblemError("problem.duration", (
+                    f"the integration needs more than {budget:,} steps by t = {t:.4g} s of the "
+                    f"{sched.end:.4g} s window (their dense output would pass "
+                    f"{STEP_MEMORY / 2 ** 30:.0f} GiB): a body spins or vibrates too fast for "
+                    "so long a window; shorten it (docs/problem-files.md, Limits)"),
+                    model.problem.source)
             driver = compiled.driver(mode) if use_driver else None
             if driver is not None:
                 # the C loop runs the steps up to the segment's end or to the
@@ -477,12 +495,15 @@ class _Steps:
 
     def __init__(self):
         self.parts: list[tuple] = []
+        self.count = 0
 
     def add(self, t0, t1, h, y0, F, mode) -> None:
+        self.count += 1
         self.parts.append((np.array([t0]), np.array([t1]), np.array([h]), np.array(y0)[None],
                            np.asarray(F)[None], mode[None].copy()))
 
     def add_block(self, block, mode) -> None:
+        self.count += len(block[0])
         if len(block[0]):
             self.parts.append((*block, np.repeat(mode[None], len(block[0]), axis=0)))
 

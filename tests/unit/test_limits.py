@@ -18,9 +18,11 @@ from pathlib import Path
 
 import pytest
 
+import designer
 from designer.errors import ProblemError
 from designer.problem import limits
 from designer.problem.load import load_problem, problem_from_dict
+from designer.simulation import trajectory
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -171,3 +173,21 @@ def test_cli_byte_streams_exit_2_and_write_nothing(kind, tmp_path):
     assert res.returncode == 2, res.stderr
     assert "Traceback" not in res.stderr and str(f) in res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_a_run_that_needs_too_many_steps_is_refused():
+    # within every limit, but a 1 kg strap-on of 1e-3 kg m^2 under 1e8 N of
+    # canted thrust spins up at once: the integrator's steps shrink without
+    # end. It hung (killed after 90 s); now the step budget stops it.
+    data = copy.deepcopy(THRUSTERS)
+    data["strapons"].update(mass=1.0, inertia=[1e-3, 1e-3, 1e-3])
+    data["strapons"]["thrust"]["magnitude"] = 1e8
+    data["clearance"]["criteria"] = ["zone"]
+    problem = problem_from_dict(data, source="x.toml")
+    t0 = time.perf_counter()
+    with pytest.raises(ProblemError) as info:
+        designer.simulate(problem, estimate_error=False)
+    assert info.value.path == "problem.duration" and "steps" in info.value.message
+    budget = trajectory.STEP_MEMORY // (8 * 8 * 32)  # 32 states: core and two strap-ons
+    assert f"{budget:,} steps" in info.value.message
+    assert time.perf_counter() - t0 < 60
