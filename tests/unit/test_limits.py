@@ -159,6 +159,15 @@ def test_byte_streams_are_problem_errors(kind, tmp_path):
     assert info.value.file == str(f)
 
 
+def test_a_file_past_the_size_limit_is_refused_unread(tmp_path):
+    f = tmp_path / "big.toml"
+    with open(f, "wb") as fh:  # sparse: no 10 MB written
+        fh.truncate(int(limits.FILE_BYTES.value) + 1)
+    with pytest.raises(ProblemError) as info:
+        load_problem(f)
+    assert "10,000,001 bytes" in info.value.message
+
+
 def test_a_directory_is_a_problem_error(tmp_path):
     with pytest.raises(ProblemError) as info:
         load_problem(tmp_path)
