@@ -70,6 +70,13 @@ def _check_sizes(p: Problem, fail: Fail) -> None:
     if samples > limits.OUTPUT_SAMPLES.value:
         fail("problem.output_step", f"the output grid to {window_end(p):g} s has "
              + limits.too_many(samples, limits.OUTPUT_SAMPLES))
+    if "distance" in p.clearance.criteria:
+        work = samples * len(p.separating)
+        if work > limits.DISTANCE_SAMPLES.value:
+            fail("clearance.criteria", f"'distance' over {samples:,} output steps of "
+                 f"{len(p.separating)} separating strap-on(s) is "
+                 + limits.too_many(work, limits.DISTANCE_SAMPLES)
+                 + "; use a coarser problem.output_step or the other criteria")
     for i, sp in enumerate(p.mechanism.springs):
         base = f"mechanism.springs[{i}]"
         if sp.force_polynomial is not None:

@@ -48,6 +48,9 @@ SCALE = Limit(1e12, "", "a design variable's typical magnitude, in its key's uni
 # sizes
 OUTPUT_SAMPLES = Limit(20_000, "output steps", "the output grid from 0 to the end of the window: "
                        "13 bodies then simulate in about 1 GB")
+DISTANCE_SAMPLES = Limit(4_000, "strap-on samples", "output steps times separating strap-ons "
+                         "with the distance criterion: a numerical optimisation at every sample, "
+                         "up to 20 ms each when bodies interpenetrate")
 STRAPONS = Limit(12, "strap-ons", "real rings have 2 to 9; each strap-on adds 13 states, and "
                  "the compile time grows with their square")
 SPRINGS = Limit(16, "springs per strap-on", "real designs use 2 to 4")

@@ -439,8 +439,9 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
                 raise ProblemError("problem.duration", (
                     f"the integration needs more than {budget:,} steps by t = {t:.4g} s of the "
                     f"{sched.end:.4g} s window (their dense output would pass "
-                    f"{STEP_MEMORY / 2 ** 30:.0f} GiB): a body spins or vibrates too fast for "
-                    "so long a window; shorten it (docs/problem-files.md, Limits)"),
+                    f"{STEP_MEMORY / 2 ** 20:.0f} MiB): a body spins or vibrates too fast "
+                    "(a light body under large forces or torques); shorten the window or "
+                    "check the masses, inertias and forces (docs/problem-files.md, Limits)"),
                     model.problem.source)
             driver = compiled.driver(mode) if use_driver else None
             if driver is not None:
