@@ -57,8 +57,9 @@ def _within(limit: Limit, smallest: Limit | None = None, symmetric: bool = False
     low = -limit.value if symmetric else (smallest.value if smallest else 0.0)
 
     def check(v: float) -> float:
-        below = smallest is not None and v < smallest.value
-        return _in(v, low, limit.value, smallest if below else limit)
+        if smallest is not None and v < smallest.value:
+            return _in(v, low, limit.value, smallest)
+        return _in(v, low, limit.value, limit)
 
     return AfterValidator(check)
 

@@ -77,7 +77,9 @@ def _finite(o, path: str, nulls: dict):
         # one entry per array (a grid may hold millions)
         nulls[path] = (f"{int(np.isnan(o).sum())} nan, {int(np.isinf(o).sum())} inf "
                        f"of {o.size} entries")
-        return np.where(bad, None, o.astype(object)).tolist()
+        cells = o.astype(object)
+        cells[bad] = None
+        return cells.tolist()
     if isinstance(o, (list, tuple)):
         return [_finite(v, f"{path}[{i}]", nulls) for i, v in enumerate(o)]
     if isinstance(o, np.generic):

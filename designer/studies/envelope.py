@@ -180,10 +180,10 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     field_min = np.min(np.stack(list(by_criterion.values())), axis=0)
     bad = ~np.isfinite(field_min)
     if bad.any():  # NaN >= margin is False: an unsafe point that is no verdict
-        s, i, j = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        k, i, j = (int(x) for x in np.unravel_index(int(np.argmax(bad)), bad.shape))
         raise NonFiniteError("minimum clearance", int(bad.sum()), bad.size,
                              f"{axes[0]['path']} = {a[i]:g}, {axes[1]['path']} = {b[j]:g}, "
-                             f"scenario {s + 1}")
+                             f"scenario {k + 1}")
     safe = field_min >= margin
     common = np.all(safe, axis=0)
 
