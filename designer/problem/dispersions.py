@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from designer.problem import limits
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.suggest import did_you_mean
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
@@ -186,7 +187,7 @@ def values_at(spec: Dispersions, u: np.ndarray) -> dict[str, np.ndarray]:
 def uniform_stream(seed: int, path: str, index: np.ndarray) -> np.ndarray:
     """Numbers ``index`` of the uniform (0, 1) stream of ``path`` under
     ``seed``: SplitMix64 seeded by a hash of (seed, path), outputs mapped to
-    the 53-bit grid offset by half a step (never 0 or 1)."""
+    the 53-bit grid offset by half a step (never 0 or 1: in [2**-54, 1 - 2**-53])."""
     digest = hashlib.blake2b(f"{int(seed)}\x00{path}".encode(), digest_size=8).digest()
     state = np.uint64(int.from_bytes(digest, "little"))
     with np.errstate(over="ignore"):
@@ -194,7 +195,10 @@ def uniform_stream(seed: int, path: str, index: np.ndarray) -> np.ndarray:
         z = (z ^ (z >> np.uint64(30))) * _M1
         z = (z ^ (z >> np.uint64(27))) * _M2
         z = z ^ (z >> np.uint64(31))
-    return ((z >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0 ** -53
+    u = ((z >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0 ** -53
+    # the top integer's midpoint 1 - 2**-54 rounds to 1.0 (a normal draw of
+    # inf): keep it on the grid's last float below 1
+    return np.minimum(u, 1.0 - 2.0 ** -53)
 
 
 # --------------------------------------------------------------------------
@@ -222,16 +226,19 @@ def parse(problem, fail) -> Dispersions | None:
         if q.path in seen:
             fail(f'dispersions."{q.source}"', f"disperses {q.path} again (also by \"{seen[q.path]}\")")
         seen[q.path] = q.source
-    samples = _integer(raw, "samples", DEFAULT_SAMPLES, 1, fail)
-    seed = _integer(raw, "seed", DEFAULT_SEED, 0, fail)
+    samples = _integer(raw, "samples", DEFAULT_SAMPLES, 1, fail, int(limits.SAMPLES.value))
+    seed = _integer(raw, "seed", DEFAULT_SEED, 0, fail, 2 ** 63 - 1)
     corr = _correlation(raw.get("correlation", []), [q.path for q in quantities], fail)
     return Dispersions(tuple(quantities), corr, samples, seed)
 
 
-def _integer(raw, key, default, least, fail) -> int:
+def _integer(raw, key, default, least, fail, most) -> int:
     v = raw.get(key, default)
     if isinstance(v, bool) or not isinstance(v, int) or v < least:
         fail(f"dispersions.{key}", f"must be an integer >= {least} (got {v!r})")
+    if v > most:
+        fail(f"dispersions.{key}", "asks for " + limits.too_many(v, limits.SAMPLES) if key == "samples"
+             else f"must be at most {most} (got {v})")
     return v
 
 
@@ -289,6 +296,9 @@ def _quantities(key, spec, leaves, problem, fail) -> list[Quantity]:
 def _check_parameters(q: Quantity, where: str, fail) -> None:
     if q.distribution in ("normal", "truncated_normal") and not q.sigma > 0:
         fail(f"{where}.sigma", f"must be > 0 (got {q.sigma:g})")
+    if q.distribution == "truncated_normal" and q.sigma > limits.SCALE.value:
+        # bounded samples, but a spread beyond every magnitude of a problem is a typing error
+        fail(f"{where}.sigma", limits.out_of_range(q.sigma, 0.0, limits.SCALE.value, limits.SCALE))
     if q.distribution in ("uniform", "truncated_normal") and not q.high > q.low:
         fail(f"{where}.high", f"must be greater than low ({q.low:g}; got {q.high:g})")
 

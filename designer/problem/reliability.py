@@ -7,6 +7,7 @@ from typing import Annotated
 
 from pydantic import Field
 
+from designer.problem import limits
 from designer.problem.types import Criterion, NonNegative, Real, StrictModel, zone_only
 
 SAMPLED_CRITERIA = ("zone", "tips", "projection")
@@ -41,8 +42,8 @@ class Reliability(StrictModel):
     max_probability: Annotated[Real, Field(gt=0, lt=0.5)]
     confidence: Annotated[Real, Field(gt=0, lt=1)] = 0.9
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
-    margin: NonNegative = 0.0
-    samples: Annotated[int, Field(strict=True, ge=100, le=10_000_000)] | None = None
+    margin: Annotated[NonNegative, Field(le=limits.LENGTH.value)] = 0.0
+    samples: Annotated[int, Field(strict=True, ge=100, le=int(limits.SAMPLES.value))] | None = None
     max_iterations: Annotated[int, Field(strict=True, ge=1, le=20)] = 6
 
 

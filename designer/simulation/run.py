@@ -4,20 +4,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from html import escape
 from pathlib import Path
 
 import numpy as np
 
 from designer.criteria import excursion, history, zone
+from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
 from designer.model.rotations import rot_x
+from designer.problem.load import with_values
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
 TRAJECTORY_COLUMNS = ["x1", "x2", "x3", "theta1", "theta2", "theta3",
                       "v1", "v2", "v3", "w1", "w2", "w3"]
 
-@dataclass
+@dataclass(repr=False)
 class SimulationResult:
     """Everything one simulation produced, as numbers.
 
@@ -63,6 +66,48 @@ class SimulationResult:
     poses: np.ndarray | None = None
     excursion: dict | None = None
 
+    def __repr__(self) -> str:
+        s = self.summary
+        return (f"<SimulationResult {s['problem']}: {s['outcome']} ({', '.join(s['criteria'])}; "
+                f"margin {s['margin']:g} m), {len(self.times)} samples to {s['duration']:g} s, "
+                f"least clearance {self._least():.4g} m>")
+
+    def _least(self) -> float:
+        """Least clearance of any separating strap-on and criterion [m]."""
+        return min((v for e in self.summary["strapons"] if e["separating"]
+                    for v in e["min_clearance"].values()), default=math.nan)
+
+    def _repr_html_(self) -> str:
+        """A notebook's summary: outcome and each strap-on's minima."""
+        s = self.summary
+        crit = list(s["criteria"])
+        head = "".join(f"<th>{escape(c)} min (m) @ t (s)</th>" for c in crit)
+        rows = "".join(
+            f"<tr><td>{e['number']}</td>" + "".join(
+                f"<td>{e['min_clearance'][c]:.4f} @ {e['min_clearance_time'][c]:.4f}</td>"
+                for c in crit)
+            + f"<td>{escape(str((e['contact'] or {}).get('location', 'none')))}</td></tr>"
+            for e in s["strapons"] if e["separating"])
+        return (f"<p><b>{escape(s['problem'])}</b>: {escape(s['outcome'].upper())} "
+                f"(margin {s['margin']:g} m; {len(self.times)} samples to {s['duration']:g} s; "
+                f"peak mechanism moment on the core "
+                f"{s['core']['peak_disturbance_moment_magnitude']:.4g} N m)</p>"
+                f"<table><tr><th>strap-on</th>{head}<th>contact</th></tr>{rows}</table>")
+
+    def to_dataframe(self):
+        """The trajectory as a pandas DataFrame, the rows of
+        ``trajectory.csv`` (``t``, ``body``, then the columns); needs pandas,
+        which designer does not depend on."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_dataframe needs pandas (pip install pandas)") from None
+        K, nb, _ = self.trajectory.shape
+        frame = pd.DataFrame(self.trajectory.reshape(K * nb, -1), columns=TRAJECTORY_COLUMNS)
+        frame.insert(0, "body", np.tile(np.arange(nb), K))
+        frame.insert(0, "t", np.repeat(self.times, nb))
+        return frame
+
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``summary.json``, ``trajectory.csv`` and the figures
         (docs/conventions.md, output files); each file atomically."""
@@ -95,12 +140,20 @@ def simulate(problem, *, rtol: float = RTOL, estimate_error: bool = True,
         error bound (``summary["integration"]["position_error_estimate_m"]``).
     values : dict, optional
         Parameter values that replace the problem's (key path -> value),
-        e.g. ``{"strapons.thrust.magnitude": 0.0}``.
+        e.g. ``{"strapons.thrust.magnitude": 0.0}``; validated like the
+        file (:func:`designer.problem.load.with_values`).
 
     Returns
     -------
     SimulationResult
+
+    Raises
+    ------
+    ProblemError
+        ``values`` names a key that is not a numeric key of the problem, or
+        gives a value the problem file could not hold.
     """
+    with_values(problem, values)  # the checks of the file, before any work
     compiled = compiled_model(problem)
     p = compiled.model.parameter_vector(values)
     traj = integrate(compiled, p, rtol)
@@ -110,7 +163,21 @@ def simulate(problem, *, rtol: float = RTOL, estimate_error: bool = True,
         fine = integrate(compiled, p, rtol)
         error = position_difference(traj, fine)
         traj = fine
-    return _result(problem, traj, error, rtol)
+    result = _result(problem, traj, error, rtol)
+    _require_finite(result)
+    return result
+
+def _require_finite(result: SimulationResult) -> None:
+    """A NaN clearance is no contact to ``<``: refuse it instead of a verdict."""
+    for entry in result.summary["strapons"]:
+        for name, v in entry["min_clearance"].items():
+            if entry["separating"] and not math.isfinite(v):
+                raise NonFiniteError(f"minimum {name} clearance", 1, 1,
+                                     f"strap-on {entry['number']}")
+    bad = ~np.isfinite(result.trajectory)
+    if bad.any():
+        raise NonFiniteError("trajectory", int(bad.sum()), bad.size,
+                             f"t = {result.times[np.argwhere(bad)[0][0]]:g} s")
 
 def position_difference(a: Trajectory, b: Trajectory) -> float:
     """Largest difference of any body's position at the samples [m]."""

@@ -206,7 +206,7 @@ def test_existing_dask_cluster_by_address():
 
     problem = designer.load_problem(MC)
     a = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False)
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR) as cluster:
         b = designer.montecarlo(problem, samples=300, block=128, worst=0, progress=False,
                                 scheduler=cluster.scheduler_address)
@@ -232,7 +232,9 @@ def test_resume_after_interruption_equals_uninterrupted(tmp_path):
                                   progress=False)
     assert resumed.document["resumed_blocks"] == 2
     _arrays_equal(whole.arrays, resumed.arrays)
-    assert not (tmp_path / ".montecarlo-checkpoint.npz").exists()  # removed when complete
+    assert (tmp_path / ".montecarlo-checkpoint.npz").exists()  # kept until the results are saved
+    resumed.save(tmp_path, figures=False)
+    assert not (tmp_path / ".montecarlo-checkpoint.npz").exists()
 
 
 def test_cli_run_and_worst_case_replays_exactly(tmp_path):
