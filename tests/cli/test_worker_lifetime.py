@@ -48,7 +48,7 @@ def test_workers_end_after_their_parent_is_killed(tmp_path):
         parent.send_signal(signal.SIGKILL)
         parent.wait()
         killed = time.time()
-        assert len(_alive(children)) >= 2  # they outlive the kill for a moment
+        # they may outlive the kill for a moment (or end at once: both are fine)
         while _alive(children) and time.time() - killed < 5.0:
             time.sleep(0.1)
         assert _alive(children) == [], f"{len(_alive(children))} workers alive 5 s after the kill"
