@@ -158,3 +158,23 @@ def simulate_baseline(path, rtol=1e-10, atol=1e-10, t_eval=None):
     for k, j in enumerate(m["separating"]):
         pos[:, j] = Y[:, 6 + 13 * k:9 + 13 * k]
     return pos
+
+
+def main(argv=None) -> int:
+    """Run as a script: ``python benchmarks/scipy_baseline.py FILE [--rtol R]``
+    simulates FILE and prints each body's final centre-of-mass position [m]
+    (what a user's twenty-line script would do, whole process)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("file")
+    parser.add_argument("--rtol", type=float, default=1e-8, help="rtol = atol of DOP853 (default 1e-8)")
+    args = parser.parse_args(argv)
+    pos = simulate_baseline(args.file, args.rtol, args.rtol)
+    for j, x in enumerate(pos[-1]):
+        print(f"body {j}: final position {x[0]:.6f} {x[1]:.6f} {x[2]:.6f} m")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -31,6 +31,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="output folder (default results/<problem name>/)")
     sim.add_argument("--json", action="store_true", help="print summary.json to standard output")
     sim.add_argument("--no-figures", action="store_true", help="skip the figures")
+    sim.add_argument("--animate", action="store_true",
+                     help="also write the animation separation.gif (several seconds)")
 
     sol = sub.add_parser("solve", help="design optimisation and re-verification")
     sol.add_argument("file", type=Path)
@@ -76,6 +78,9 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--json", action="store_true", help="print montecarlo.json to standard output")
     mc.add_argument("--no-figures", action="store_true", help="skip the figures")
     mc.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    cch = sub.add_parser("cache", help="the compile cache: where it is and its size, or empty it")
+    cch.add_argument("action", choices=["info", "clear"])
 
     rep = sub.add_parser("report", help="one self-contained HTML page of a results folder")
     rep.add_argument("folder", type=Path, metavar="RESULTS_DIR")
@@ -208,6 +213,30 @@ def _report(args) -> int:
     return 0
 
 
+def _cache(args) -> int:
+    """``designer cache info|clear``: the compile cache's folder, entries
+    and bound, or remove every entry."""
+    from designer.native import cache
+
+    if args.action == "clear":
+        print(f"removed {cache.clear()} entries from {cache.cache_dir()}")
+        return 0
+    info = cache.info()
+    print(f"compile cache {info['folder']}: {info['entries']} entries, "
+          f"{info['bytes'] / 2 ** 20:.1f} MB of at most {info['max_bytes'] / 2 ** 20:.0f} MB "
+          f"(DESIGNER_CACHE_MAX_MB; least recently used removed first)")
+    return 0
+
+
+def _animate(result, out: Path) -> None:
+    """``designer simulate --animate``: the animated GIF of both projected
+    views, after the still figures (it costs several seconds)."""
+    from designer.plots.projection import animate_separation
+
+    path = animate_separation(result, filename=out / "separation.gif")
+    print(f"  animation written to {path}")
+
+
 def _montecarlo(problem, args) -> int:
     import designer
     from designer.studies.montecarlo import print_montecarlo
@@ -230,6 +259,8 @@ def main(argv: list[str] | None = None) -> int:
             return _compare(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "cache":
+            return _cache(args)
         problem = designer.load_problem(args.file)
         if args.command == "check":
             print(f"{args.file}: valid ({problem.name}: {problem.strapons.count} strap-ons, "
@@ -239,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "simulate":
             result = designer.simulate(problem)
             _save_and_report(result, result.summary, args, out, _print_simulation)
+            if args.animate:
+                _animate(result, out)
             return 0
         if args.command == "solve":
             result = designer.solve(problem, verbose=args.verbose,

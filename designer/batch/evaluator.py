@@ -73,7 +73,7 @@ import numpy as np
 from designer import criteria as clearance
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
-from designer.native.compile import native_library
+from designer.native.compile import native_function
 from designer.native.driver import NativeMap
 from designer.native.driver import _library as _native_driver
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
@@ -756,7 +756,12 @@ class BatchEvaluator:
         if key not in self._calls:
             base = ("native",) + key[:-1]
             if base not in self._calls:
-                self._calls[base] = native_library(self._function(kind, seg, impulsive))
+                # keyed on the model's structure, the observed channels and
+                # the piece: a cache hit builds no graph
+                self._calls[base] = native_function(
+                    f"batch_{kind}", (self.compiled.key, tuple(self.channels), key[:-1]),
+                    lambda: self._function(kind, seg, impulsive),
+                    what=f"the batch {kind} of {self.model.n} strap-ons for one segment")
             f, library = self._calls[base]
             if library is not None and _native_driver() is not None:
                 self._calls[key] = NativeMap(f, library, n, self.threads, self._pool())

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from designer.native.compile import jit_enabled, shared_library
+from designer.native.compile import jit_enabled, shared_library, warn_fallback
 
 SOURCE = r"""
 #include <math.h>
@@ -37,8 +37,9 @@ SOURCE = r"""
 typedef long long casadi_int;
 typedef int (*casadi_fn)(const double** arg, double** res, casadi_int* iw, double* w, int mem);
 
-/* DOP853 steps of `fptr` (inputs x, t, h, p, tol; outputs x_new, error,
-   F (7 nx), g (ng)) from t to t_end.
+/* DOP853 steps of `fptr` (inputs x, t, h, p, tol[, mode]; outputs x_new,
+   error, F (7 nx), g (ng)) from t to t_end; `mode` is NULL for a step
+   specialised to its mode.
    Returns 0 at t_end; 1 when an accepted step ends with a watched g on the
    other side of zero (sign[i] = +1: must stay > 0, -1: must stay <= 0,
    0: not watched): that step is not recorded, pending = {h, factor,
@@ -50,12 +51,13 @@ int dop853_segment(void* fptr, const double** arg, double** res, casadi_int* iw,
                    double min_factor, double max_factor, const double* sign, int cap,
                    double* out_t0, double* out_t1, double* out_h, double* out_y0,
                    double* out_F, int* n_out, double* x_new, double* err, double* F,
-                   double* g, double* pending)
+                   double* g, double* pending, const double* mode)
 {
     casadi_fn step = (casadi_fn)fptr;
     double t = state[0], h_try = state[1], tt, hh, tol = rtol;
     int n = 0, i;
     arg[0] = x; arg[1] = &tt; arg[2] = &hh; arg[3] = p; arg[4] = &tol;
+    if (mode) arg[5] = mode;
     res[0] = x_new; res[1] = err; res[2] = F; res[3] = ng ? g : 0;
     *n_out = 0;
     while (t < t_end - merge) {
@@ -108,7 +110,7 @@ int dop853_segment_packed(void** a, const double* d, const int* k)
                           (const double*)a[8], k[2], (double*)a[9], (double*)a[10],
                           (double*)a[11], (double*)a[12], (double*)a[13], (int*)a[14],
                           (double*)a[15], (double*)a[16], (double*)a[17], (double*)a[18],
-                          (double*)a[19]);
+                          (double*)a[19], (const double*)a[20]);
 }
 
 /* Cases lo..hi-1 of a function mapped over cases: input j of case i at
@@ -185,7 +187,7 @@ def _library():
             lib.dop853_segment.restype = ctypes.c_int
             P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
             lib.dop853_segment.argtypes = [P, P, P, P, P, I, I, P, P, P, D, D, D, D, D, D, P, I,
-                                           P, P, P, P, P, P, P, P, P, P, P]
+                                           P, P, P, P, P, P, P, P, P, P, P, P]
             lib.dop853_segment_packed.restype = ctypes.c_int
             lib.dop853_segment_packed.argtypes = [P, P, P]
             lib.batch_map.restype = ctypes.c_int
@@ -193,7 +195,8 @@ def _library():
                                       P, P, P, P]
             lib.dop853_dense.restype = None
             lib.dop853_dense.argtypes = [P, P, P, P, I, I, P, I, P, I, P, P]
-        except (OSError, subprocess.CalledProcessError):
+        except (OSError, subprocess.CalledProcessError) as exc:
+            warn_fallback("the DOP853 driver", exc)
             lib = None
     _LIBRARY.append(lib)
     return lib
@@ -209,7 +212,8 @@ class SegmentDriver:
     Parameters
     ----------
     step : casadi.Function
-        The native step (a ``ca.external`` of a compiled library).
+        The native step (a ``ca.external`` of a compiled library); with a
+        sixth input ``mode`` when it serves every mode.
     library : Path
         Its shared library.
     nx, ng : int
@@ -222,7 +226,8 @@ class SegmentDriver:
         self.fptr = ctypes.cast(getattr(handle, step.name()), ctypes.c_void_p)
         self._handle = handle  # keeps the library loaded
         self.nx, self.ng = nx, ng
-        self.arg = (ctypes.c_void_p * max(step.sz_arg(), 5))()
+        self.mode_input = step.n_in() == 6
+        self.arg = (ctypes.c_void_p * max(step.sz_arg(), 6))()
         self.res = (ctypes.c_void_p * max(step.sz_res(), 4))()
         self.iw = np.zeros(max(step.sz_iw(), 1), dtype=np.int64)
         self.w = np.zeros(max(step.sz_w(), 1))
@@ -238,25 +243,25 @@ class SegmentDriver:
         # addresses of the buffers, fixed for the driver's life
         self._fixed = [ctypes.addressof(self.arg), ctypes.addressof(self.res), _ptr(self.iw),
                        _ptr(self.w)]
-        # the packed call's pointer block: fixed entries now, p, x and the
-        # watch signs (5, 6, 8) per call
-        self.pointers = np.zeros(20, dtype=np.uint64)
+        # the packed call's pointer block: fixed entries now, p, x, the
+        # watch signs and the mode (5, 6, 8, 20) per call
+        self.pointers = np.zeros(21, dtype=np.uint64)
         self.pointers[:5] = [self.fptr.value, *self._fixed]
         self.pointers[7] = _ptr(self.state)
         self.pointers[8] = _ptr(self.no_watch)
-        self.pointers[9:] = [_ptr(a) for a in (self.t0, self.t1, self.h, self.y0, self.F, self.n,
+        self.pointers[9:20] = [_ptr(a) for a in (self.t0, self.t1, self.h, self.y0, self.F, self.n,
                                                self.x_new, self.err, self.F_pending, self.g,
                                                self.pending)]
         self.doubles = np.zeros(6)
         self.ints = np.array([nx, ng, CAP], dtype=np.intc)
         self._block = (_ptr(self.pointers), _ptr(self.doubles), _ptr(self.ints))
-        self._held = [None, None, None]  # arrays whose addresses are in the block
+        self._held = [None, None, None, None]  # arrays whose addresses are in the block
 
     def run(self, x: np.ndarray, t: float, t_end: float, h_try: float, p: np.ndarray,
             rtol: float, merge: float, safety: float, min_factor: float, max_factor: float,
-            sign: np.ndarray):
+            sign: np.ndarray, mode: np.ndarray | None = None):
         """One call: integrate from ``t`` (state ``x``, updated in place)
-        toward ``t_end``.
+        toward ``t_end`` (in ``mode``, for a step that takes it as input).
 
         Returns
         -------
@@ -281,6 +286,9 @@ class SegmentDriver:
         if self.ng:
             held[2] = sign = np.ascontiguousarray(sign, dtype=float)
             self.pointers[8] = _ptr(sign)
+        if self.mode_input:
+            held[3] = mode = np.array(mode, dtype=float)  # a copy: the caller changes its own
+            self.pointers[20] = _ptr(mode)
         d = self.doubles
         d[0], d[1], d[2], d[3], d[4], d[5] = t_end, rtol, merge, safety, min_factor, max_factor
         status = self.lib.dop853_segment_packed(*self._block)

@@ -31,9 +31,13 @@ def _combine(coefficients, stages):
     return out
 
 
-def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853",
+def dop853_step(rhs: ca.Function, mode: np.ndarray | None, name: str = "dop853",
                 observe: ca.Function | None = None) -> ca.Function:
-    """``step(x, t, h, p, tol) -> (x_new, error, F[, g])`` of DOP853 in ``mode``.
+    """``step(x, t, h, p, tol) -> (x_new, error, F[, g])`` of DOP853 in ``mode``,
+    or ``step(x, t, h, p, tol, mode)`` with ``mode=None``: one function for
+    every mode, the flags an input (the flags multiply their terms, so an
+    inactive term adds an exact zero: the same numbers as the specialised
+    step, which folds them away at build time).
 
     ``error`` is Hairer's scaled norm of the embedded 5th/3rd-order error
     estimates with relative and absolute tolerance ``tol`` (accept the step
@@ -48,7 +52,13 @@ def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853",
     h = ca.SX.sym("h")
     p = ca.SX.sym("p", rhs.size1_in(2))
     tol = ca.SX.sym("tol")
-    mode = ca.DM(mode)
+    inputs, in_names = [x, t, h, p, tol], ["x", "t", "h", "p", "tol"]
+    if mode is None:
+        mode = ca.SX.sym("mode", rhs.size1_in(3))
+        inputs.append(mode)
+        in_names.append("mode")
+    else:
+        mode = ca.DM(mode)
 
     def f(tt, yy):
         return rhs(yy, tt, p, mode)
@@ -79,8 +89,7 @@ def dop853_step(rhs: ca.Function, mode: np.ndarray, name: str = "dop853",
     if observe is not None:
         outputs.append(observe(x_new, t + h, p, mode))
         names.append("g")
-    return ca.Function(name, [x, t, h, p, tol], outputs, ["x", "t", "h", "p", "tol"], names,
-                       {"cse": True})
+    return ca.Function(name, inputs, outputs, in_names, names, {"cse": True})
 
 
 def dense_output(y0: np.ndarray, F: np.ndarray, s) -> np.ndarray:

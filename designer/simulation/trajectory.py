@@ -3,7 +3,8 @@
 The window is cut at every *time event* (releases, thruster ignition and
 cut-off, the end of a finite black box, attitude-table nodes); each piece
 is integrated by adaptive DOP853 steps of the compiled model
-(:func:`designer.simulation.dop853.dop853_step`, one specialised step per mode).
+(:func:`designer.simulation.dop853.dop853_step`, one step per structure with
+the mode flags as an input).
 *State events* (a spring leaving or regaining contact: δ crossing 0) are
 located by Brent's method on the step's dense output, and the integration
 restarts there in the new mode: no switch is ever smeared over a step.
@@ -21,9 +22,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from designer import criteria as clearance
+from designer.criteria import excursion
 from designer.errors import SolverError
 from designer.model.dynamics import SeparationModel
-from designer.native.compile import FastCall, native_library
+from designer.native.compile import FastCall, native_function, serialized_functions
 from designer.native.driver import SegmentDriver, _library, dense_states
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.simulation.dop853 import (
@@ -50,11 +52,18 @@ class CompiledModel:
 
     model: SeparationModel
     functions: dict
+    key: tuple = ()
+    mode_input: bool = True
+    """One DOP853 step for every mode, the flags an input (one compiled
+    library per structure instead of one per mode); False: one step
+    specialised to each mode (its zeros folded away)."""
     _steps: dict = field(default_factory=dict)
     _maps: dict = field(default_factory=dict)
 
     def step(self, mode: np.ndarray) -> FastCall:
-        """The DOP853 step specialised to ``mode``, compiled (once per mode)."""
+        """The DOP853 step for ``mode``, compiled (once per structure, or
+        once per mode without :attr:`mode_input`); called with
+        ``(x, t, h, p, tol[, mode])``."""
         return self._step(mode)[0]
 
     def driver(self, mode: np.ndarray):
@@ -63,13 +72,19 @@ class CompiledModel:
         return self._step(mode)[1]
 
     def _step(self, mode: np.ndarray) -> tuple:
-        key = mode.astype(np.int8).tobytes()
+        key = "any mode" if self.mode_input else mode.astype(np.int8).tobytes()
         if key not in self._steps:
-
             springs = bool(self.model.springs)
-            symbolic = dop853_step(self.functions["rhs"], mode,
-                                   observe=self.functions["deflection"] if springs else None)
-            step, lib = native_library(symbolic)
+            fixed = None if self.mode_input else mode.copy()
+            what = f"the DOP853 step of {self.model.n} strap-ons" + \
+                ("" if self.mode_input else " in one mode")
+            # keyed on the structure (and the mode): a cache hit builds no graph
+            step, lib = native_function(
+                "dop853", (self.key, "dop853", None if fixed is None else tuple(fixed.tolist()),
+                           springs),
+                lambda: dop853_step(self.functions["rhs"], fixed,
+                                    observe=self.functions["deflection"] if springs else None),
+                what=what)
             driver = None
             if lib is not None and _library() is not None:
                 ng = self.functions["deflection"].size1_out(0) if springs else 0
@@ -104,27 +119,76 @@ def _structure_key(problem, model_paths) -> tuple:
     return (tuple(model_paths), problem.separating, m.type, laws,
             tuple(problem.clearance.criteria))
 
+_NOT_PHYSICS = ("problem", "design", "scenarios", "envelope", "dispersions")
+
+
+def structure_key(problem) -> tuple:
+    """What determines the compiled functions of ``problem``, for the disk
+    cache: the structure (strap-on count and which separate, by the
+    parameter paths; mechanism kind and its entries' laws; criteria) and
+    every other non-numeric entry of the physics sections (strings,
+    booleans), so that no option the model reads can be left out."""
+    data = problem_data(problem)
+    options = []
+
+    def walk(node, path):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(v, f"{path}.{k}" if path else k)
+        elif isinstance(node, (list, tuple)):
+            for i, v in enumerate(node):
+                walk(v, f"{path}.{i}")
+        elif isinstance(node, bool) or not isinstance(node, (int, float)):
+            options.append((path, repr(node)))
+
+    walk({k: v for k, v in data.items() if k not in _NOT_PHYSICS}, "")
+    return (_structure_key(problem, numeric_leaves(data)), tuple(options))
+
 _CACHE: dict[tuple, CompiledModel] = {}
 
 
 def compiled_model(problem) -> CompiledModel:
     """The compiled model for ``problem``'s structure (built once, cached)."""
 
-    key = _structure_key(problem, numeric_leaves(problem_data(problem)))
+    key = structure_key(problem)
     if key not in _CACHE:
+        built = []
 
-        model = SeparationModel(problem)
-        functions = dict(model.functions)
-        for name in problem.clearance.criteria:
-            module = clearance.criterion(name)
-            if hasattr(module, "build"):
-                functions[f"clearance_{name}"] = module.build(model)
-        _CACHE[key] = CompiledModel(model, functions)
+        def build() -> dict:
+            model = SeparationModel(problem)
+            built.append(model)
+            functions = dict(model.functions)
+            for name in problem.clearance.criteria:
+                module = clearance.criterion(name)
+                if hasattr(module, "build"):
+                    functions[f"clearance_{name}"] = module.build(model)
+            functions[excursion.NAME] = excursion.build(model)
+            return functions
+
+        # serialized in the disk cache: a new process loads the graphs
+        functions, _ = serialized_functions("model", key, build,
+                                            what=f"the model of {problem.strapons.count} strap-ons")
+        model = built[0] if built else _LoadedModel(problem, functions)
+        _CACHE[key] = CompiledModel(model, dict(functions), key)
     cm = _CACHE[key]
     if cm.model.problem is not problem:
         # Same structure, other numbers: the functions take p as input.
-        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm._steps, cm._maps)
+        cm = CompiledModel(_rebind(cm.model, problem), cm.functions, cm.key, cm.mode_input,
+                           cm._steps, cm._maps)
     return cm
+
+class _LoadedModel(SeparationModel):
+    """The model with its functions loaded from the cache instead of built
+    (its symbols and numeric layout are set up as always)."""
+
+    def __init__(self, problem, functions: dict):
+        self._loaded = functions
+        super().__init__(problem)
+
+    def _build(self) -> dict:
+        own = ("rhs", "effective", "deflection", "spring_force", "outputs", "disturbance", "poses")
+        return {k: f for k, f in self._loaded.items() if k in own or k.startswith("release_")}
+
 
 def _rebind(model: SeparationModel, problem) -> SeparationModel:
 
@@ -429,7 +493,7 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
                 # the C loop runs the steps up to the segment's end or to the
                 # first step that ends across a spring's contact boundary
                 status, t, h_try, block = driver.run(x, t, t_next, h_try, p, rtol, _MERGE, SAFETY,
-                                                     MIN_FACTOR, MAX_FACTOR, _watch(model, mode))
+                                                     MIN_FACTOR, MAX_FACTOR, _watch(model, mode), mode)
                 steps.add_block(block, mode)
                 if status in (0, 2):
                     continue
@@ -441,9 +505,10 @@ def integrate(compiled: CompiledModel, p: np.ndarray, rtol: float = RTOL,
                 to_end = bool(to_end)
             else:
                 step = compiled.step(mode)
+                extra = (mode,) if compiled.mode_input else ()
                 h = min(h_try, t_next - t)
                 while True:
-                    x_out, en_out, F_out = step(x, t, h, p, rtol)[:3]
+                    x_out, en_out, F_out = step(x, t, h, p, rtol, *extra)[:3]
                     en = float(en_out[0])
                     if en < 1:
                         factor = MAX_FACTOR if en == 0 else min(MAX_FACTOR, SAFETY * en ** (-1 / 8))
