@@ -373,9 +373,16 @@ def excursion_history(traj) -> dict:
     for k, v in raw.items():
         hist[k] = to_numeric(v) if k.startswith("zeta") else v
     strapons = {}
+    memo: dict = {}  # time -> zeta (N,): a symmetric ring's strap-ons are refined at the same times
+
+    def zeta(s: float) -> np.ndarray:
+        if s not in memo:
+            memo[s] = _values(traj, [s])["zeta"][0]
+        return memo[s]
+
     for j in range(1, model.n + 1):
         def fun(s, j=j):
-            return float(_values(traj, [s])["zeta"][0, j - 1])
+            return float(zeta(float(s))[j - 1])
 
         tmin, zmin = _minimum(t, raw["zeta"][:, j - 1], fun)
         entry = {"separating": j in model.separating, "min": math.inf, "min_time": None, "at_min": None}

@@ -83,13 +83,23 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
     values = getattr(module, "values", None) or (lambda tr, ts: symbolic_values(tr, name, ts))
     t = traj.nodes()
     c, aux = values(traj, t)
+    # every strap-on and part is refined at the same trial times when the
+    # ring is symmetric (and the minimum and crossing searches meet again):
+    # each time is evaluated once, for all of them
+    memo: dict = {}
+
+    def sample(s: float) -> tuple:
+        key = float(s)
+        if key not in memo:
+            memo[key] = values(traj, np.array([key]))
+        return memo[key]
 
     def at(s: float, j: int, key: str | None = None) -> float:
-        c_s, aux_s = values(traj, np.array([s]))
+        c_s, aux_s = sample(s)
         return float((c_s if key is None else aux_s[key])[0, j - 1])
 
     def aux_at(s: float) -> dict:
-        return {k: v[0] for k, v in values(traj, np.array([s]))[1].items()}
+        return {k: v[0] for k, v in sample(s)[1].items()}
 
     parts_of = getattr(module, "parts", lambda model: {})(traj.model)
     result = {}

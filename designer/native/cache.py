@@ -67,6 +67,8 @@ MODEL_SOURCES = ("model/*.py", "criteria/*.py", "native/compile.py", "native/dri
 """The sources (relative to the package) that the compiled functions are
 made from: the model, the criteria, the code generation, the integrators'
 schemes and the parameter layout."""
+NOT_MODEL_SOURCES = ("criteria/history.py",)
+"""Numbers only, no function built: edits leave the cache valid."""
 
 
 def source_hash() -> str:
@@ -75,7 +77,9 @@ def source_hash() -> str:
     if not _SOURCE_HASH:
         root = Path(__file__).resolve().parent.parent
         h = hashlib.sha256()
-        for path in sorted({p for pattern in MODEL_SOURCES for p in root.glob(pattern)}):
+        files = {p for pattern in MODEL_SOURCES for p in root.glob(pattern)}
+        files -= {root / p for p in NOT_MODEL_SOURCES}
+        for path in sorted(files):
             h.update(str(path.relative_to(root)).encode())
             h.update(path.read_bytes())
         _SOURCE_HASH.append(h.hexdigest())

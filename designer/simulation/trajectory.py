@@ -372,8 +372,9 @@ class Trajectory:
         """States (m, nx) at sorted times ``t`` [s] and the index of the
         step each time falls in (see :meth:`states`)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        if len(t) == 1:
+            return self._dense_one(float(t[0]), columns)
         if len(t) > 1:
-
             cols = self._all_columns if columns is None else columns
             fast = dense_states(self, t, cols)
             if fast is not None:
@@ -392,6 +393,30 @@ class Trajectory:
             np.matmul(W[a:b], F[i], out=x[a:b])
             x[a:b] += y0[i]
         return x, idx
+
+    def _dense_one(self, t: float, columns=None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`dense` at one time, without the array bookkeeping (the
+        refinement searches call it thousands of times): the same
+        operations on the same numbers, so the same state."""
+        starts = self.__dict__.get("_t0_list")
+        if starts is None:
+            starts = self.__dict__["_t0_list"] = self.t0.tolist()
+        i = min(max(bisect.bisect_right(starts, t) - 1, 0), len(starts) - 1)
+        s = (t - starts[i]) / float(self.h[i])
+        u = 1 - s
+        w1 = s * u
+        w2 = w1 * s
+        w3 = w2 * u
+        w4 = w3 * s
+        w5 = w4 * u
+        W = np.array([[s, w1, w2, w3, w4, w5, w5 * s]])
+        if columns is None:
+            x = np.matmul(W, self.F[i])
+            x += self.y0[i]
+        else:
+            x = np.matmul(W, self.F[i][:, columns])
+            x += self.y0[i, columns]
+        return x, np.array([i])
 
     @property
     def _all_columns(self) -> np.ndarray:
