@@ -182,3 +182,24 @@ def test_cli_cache_info_and_clear(folder):
     out = run("clear")
     assert out.returncode == 0 and "removed 1" in out.stdout
     assert not list(folder.glob("*.so")) and not list(folder.glob("*.json"))
+
+
+def test_failing_compiler_warns_once_and_falls_back(folder, monkeypatch, tmp_path):
+    """A compiler that fails gives one warning, then CasADi's virtual
+    machine: the same numbers, nothing installed."""
+    from designer.native import compile as native_compile
+
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    gcc = fake / "gcc"
+    gcc.write_text("#!/bin/sh\necho 'gcc: fatal error: no space left' >&2\nexit 1\n")
+    gcc.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake}{os.pathsep}{os.environ['PATH']}")
+    monkeypatch.setattr(native_compile, "_WARNED", [])
+    with pytest.warns(RuntimeWarning, match="could not compile square") as record:
+        f, lib = native_function("square", ("test", 1), _square([]))
+        g, lib2 = native_function("square", ("test", 2), _square([]))
+    assert len(record) == 1, "one warning, not one per function"
+    assert lib is None and lib2 is None
+    assert np.array_equal(np.array(f([3.0, 1.0])).ravel(), [9.0, 1.0])
+    assert not list(folder.glob("*.so"))
