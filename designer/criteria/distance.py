@@ -398,7 +398,7 @@ def pose_cylinders(poses: np.ndarray, dims) -> list[list[Cylinder]]:
     return [[Cylinder(centre[k, b], rot[k, b], float(half[b]), float(radius[b]))
              for b in range(nb)] for k in range(K)]
 
-_MEMO: dict = {}  # id(trajectory) -> (weak reference, {time: (N+1, N) clearances})
+_MEMO: dict = {}  # id(trajectory) -> (weak reference, {time: [cylinders, (N+1, N) clearances]})
 _MEMO_SIZE = 20000  # times kept per trajectory
 
 
@@ -414,6 +414,41 @@ def _memo(traj) -> dict:
         entry[1].clear()
     return entry[1]
 
+
+def _entries(traj, times: np.ndarray) -> list:
+    """The memo's entry of every time: ``[cylinders, block]``, block
+    (N+1, N) NaN where a pair is not computed yet (:data:`FAR` for a
+    strap-on against itself); the poses of new times in one call."""
+    memo = _memo(traj)
+    n = traj.model.n
+    todo = [k for k in range(len(times)) if float(times[k]) not in memo]
+    if todo:
+        poses = traj.evaluate("poses", times[todo])[0]
+        cyls = pose_cylinders(poses, _dimensions(traj.model, traj.p))
+        for c, k in zip(cyls, todo):
+            block = np.full((n + 1, n), np.nan)
+            block[np.arange(1, n + 1), np.arange(n)] = FAR
+            memo[float(times[k])] = [c, block]
+    return [memo[float(t)] for t in times]
+
+
+def _fill(entry, j: int, b: int) -> float:
+    """Strap-on j's signed distance from body b at an entry's time,
+    computed once (a pair of strap-ons j < i as ``signed_distance(c[j],
+    c[i])``, against the core as ``signed_distance(c[j], c[0])``)."""
+    c, block = entry
+    d = block[b, j - 1]
+    if d != d:  # NaN: not computed yet
+        if b == 0:
+            d = signed_distance(c[j], c[0])
+        else:
+            lo, hi = min(j, b), max(j, b)
+            d = signed_distance(c[lo], c[hi])
+            block[j, b - 1] = d
+        block[b, j - 1] = d
+    return float(d)
+
+
 def values(traj, times) -> tuple[np.ndarray, dict]:
     """Clearances (K, N) [m] at ``times`` and ``body<b>`` (K, N): each
     strap-on's signed distance from body b (:data:`FAR` for itself).
@@ -422,25 +457,27 @@ def values(traj, times) -> tuple[np.ndarray, dict]:
     the times at once; the pairs then go to coal one by one (each pair
     once: strap-on j against k is k against j)."""
     times = np.atleast_1d(np.asarray(times, dtype=float))
-    model = traj.model
-    n = model.n
-    memo = _memo(traj)
-    K = len(times)
-    per_body = np.full((n + 1, K, n), FAR)
-    todo = [k for k in range(K) if float(times[k]) not in memo]
-    if todo:
-        poses = traj.evaluate("poses", times[todo])[0]
-        cyls = pose_cylinders(poses, _dimensions(model, traj.p))
-        for c, k in zip(cyls, todo):
-            block = np.full((n + 1, n), FAR)
-            for j in range(1, n + 1):
-                block[0, j - 1] = signed_distance(c[j], c[0])
-                for i in range(j + 1, n + 1):
-                    block[i, j - 1] = block[j, i - 1] = signed_distance(c[j], c[i])
-            memo[float(times[k])] = block
-    for k in range(K):
-        per_body[:, k, :] = memo[float(times[k])]
+    n = traj.model.n
+    entries = _entries(traj, times)
+    per_body = np.empty((n + 1, len(times), n))
+    for k, entry in enumerate(entries):
+        for j in range(1, n + 1):
+            for b in range(n + 1):
+                if b != j:
+                    _fill(entry, j, b)
+        per_body[:, k, :] = entry[1]
     return per_body.min(axis=0), {f"body{b}": per_body[b] for b in range(n + 1)}
+
+
+def value_at(traj, t: float, j: int, key: str | None = None) -> float:
+    """Strap-on j's clearance at one time [m] (``key`` None), or its
+    distance from one body (``key`` = ``body<b>``), computing only the
+    pairs it needs (the refinement searches of the history)."""
+    entry = _entries(traj, np.array([float(t)]))[0]
+    if key is not None:
+        b = int(key[4:])
+        return FAR if b == j else _fill(entry, j, b)
+    return min(_fill(entry, j, b) for b in range(traj.model.n + 1) if b != j)
 
 def body_name(b: int) -> str:
     return "core" if b == 0 else f"strap-on {b}"

@@ -76,8 +76,9 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
     """Evaluate criterion ``name`` over trajectory ``traj``.
 
     A criterion module may define ``values(traj, times) -> (clearance,
-    aux)`` (numeric criteria, e.g. a collision library); otherwise its
-    symbolic function is evaluated.
+    aux)`` (numeric criteria, e.g. a collision library), and
+    ``value_at(traj, t, j, key)`` for one strap-on's clearance or one aux
+    entry at one time; otherwise its symbolic function is evaluated.
     """
     module = criterion(name)
     values = getattr(module, "values", None) or (lambda tr, ts: symbolic_values(tr, name, ts))
@@ -94,7 +95,11 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
             memo[key] = values(traj, np.array([key]))
         return memo[key]
 
+    value_at = getattr(module, "value_at", None)  # a numeric criterion's one-pair evaluation
+
     def at(s: float, j: int, key: str | None = None) -> float:
+        if value_at is not None:
+            return value_at(traj, s, j, key)
         c_s, aux_s = sample(s)
         return float((c_s if key is None else aux_s[key])[0, j - 1])
 
