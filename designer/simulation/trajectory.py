@@ -148,7 +148,11 @@ _CACHE: dict[tuple, CompiledModel] = {}
 
 
 def compiled_model(problem) -> CompiledModel:
-    """The compiled model for ``problem``'s structure (built once, cached)."""
+    """The compiled model for ``problem``'s structure: built once per
+    process, and its functions (the model's, the criteria's, the
+    excursion's) serialized in the disk cache under
+    :func:`structure_key`, so that a new process loads them instead of
+    building the graphs (:func:`designer.native.compile.serialized_functions`)."""
 
     key = structure_key(problem)
     if key not in _CACHE:
