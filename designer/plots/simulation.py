@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from designer.plots import clearance, disturbance, excursion, projection, snapshots, tips, zone
@@ -11,11 +10,7 @@ from designer.plots import clearance, disturbance, excursion, projection, snapsh
 def simulation_figures(result, directory: Path, animate: bool = False) -> list[Path]:
     """The figures of a simulation, written into ``directory``; with
     ``animate`` also ``separation.gif`` (opt-in: it costs several seconds,
-    the still figures together about one).
-
-    With more than one core the figures are drawn by two processes (a
-    fork of this one shares the result without copying it): matplotlib
-    draws on one core at a time."""
+    the still figures together about 1.5 s for Example 1)."""
     jobs = [(directory / "clearance.png", lambda f: clearance.plot_clearance(result, filename=f))]
     if "zone" in result.clearances:
         jobs.append((directory / "zone.png", lambda f: zone.plot_zone(result, filename=f)))
@@ -38,28 +33,8 @@ def simulation_figures(result, directory: Path, animate: bool = False) -> list[P
 
 
 def _draw(jobs: list) -> list[Path]:
-    """Run the figure jobs ``(path, draw(path))``: every other one in a
-    forked child when there are two cores; a job the child could not
-    finish is drawn here again (so its error, if any, is raised here)."""
-    if len(jobs) < 3 or not hasattr(os, "fork") or (os.cpu_count() or 1) < 2:
-        return [draw(path) for path, draw in jobs]
-    theirs = jobs[1::2]
-    pid = os.fork()
-    if pid == 0:  # the child: draw its share and leave at once (no cleanup of the parent's)
-        code = 0
-        try:
-            for path, draw in theirs:
-                draw(path)
-        except BaseException:
-            code = 1
-        finally:
-            os._exit(code)
-    try:
-        for path, draw in jobs[0::2]:
-            draw(path)
-    finally:
-        _, status = os.waitpid(pid, 0)
-    if status != 0:
-        for path, draw in theirs:
-            draw(path)
-    return [path for path, _ in jobs]
+    """Run the figure jobs ``(path, draw(path))`` in order. (Drawing half
+    of them in a forked child was measured not to pay: 1.5 s serial
+    against 1.6-2.4 s forked for Example 1, the child's copy-on-write
+    faults and the machine's other load eating the second core.)"""
+    return [draw(path) for path, draw in jobs]
