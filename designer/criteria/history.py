@@ -76,20 +76,35 @@ def evaluate(traj, name: str, margin: float) -> CriterionHistory:
     """Evaluate criterion ``name`` over trajectory ``traj``.
 
     A criterion module may define ``values(traj, times) -> (clearance,
-    aux)`` (numeric criteria, e.g. a collision library); otherwise its
-    symbolic function is evaluated.
+    aux)`` (numeric criteria, e.g. a collision library), and
+    ``value_at(traj, t, j, key)`` for one strap-on's clearance or one aux
+    entry at one time; otherwise its symbolic function is evaluated.
     """
     module = criterion(name)
     values = getattr(module, "values", None) or (lambda tr, ts: symbolic_values(tr, name, ts))
     t = traj.nodes()
     c, aux = values(traj, t)
+    # every strap-on and part is refined at the same trial times when the
+    # ring is symmetric (and the minimum and crossing searches meet again):
+    # each time is evaluated once, for all of them
+    memo: dict = {}
+
+    def sample(s: float) -> tuple:
+        key = float(s)
+        if key not in memo:
+            memo[key] = values(traj, np.array([key]))
+        return memo[key]
+
+    value_at = getattr(module, "value_at", None)  # a numeric criterion's one-pair evaluation
 
     def at(s: float, j: int, key: str | None = None) -> float:
-        c_s, aux_s = values(traj, np.array([s]))
+        if value_at is not None:
+            return value_at(traj, s, j, key)
+        c_s, aux_s = sample(s)
         return float((c_s if key is None else aux_s[key])[0, j - 1])
 
     def aux_at(s: float) -> dict:
-        return {k: v[0] for k, v in values(traj, np.array([s]))[1].items()}
+        return {k: v[0] for k, v in sample(s)[1].items()}
 
     parts_of = getattr(module, "parts", lambda model: {})(traj.model)
     result = {}

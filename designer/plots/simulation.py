@@ -7,18 +7,34 @@ from pathlib import Path
 from designer.plots import clearance, disturbance, excursion, projection, snapshots, tips, zone
 
 
-def simulation_figures(result, directory: Path) -> list[Path]:
-    """All figures of a simulation, written into ``directory``."""
-    out = [clearance.plot_clearance(result, filename=directory / "clearance.png")]
+def simulation_figures(result, directory: Path, animate: bool = False) -> list[Path]:
+    """The figures of a simulation, written into ``directory``; with
+    ``animate`` also ``separation.gif`` (opt-in: it costs several seconds,
+    the still figures together about 1.5 s for Example 1)."""
+    jobs = [(directory / "clearance.png", lambda f: clearance.plot_clearance(result, filename=f))]
     if "zone" in result.clearances:
-        out.append(zone.plot_zone(result, filename=directory / "zone.png"))
-        out.append(snapshots.plot_snapshots(result, filename=directory / "snapshots.png"))
+        jobs.append((directory / "zone.png", lambda f: zone.plot_zone(result, filename=f)))
+        jobs.append((directory / "snapshots.png",
+                     lambda f: snapshots.plot_snapshots(result, filename=f)))
     if "tips" in result.clearances:
-        out.append(tips.plot_tips(result, filename=directory / "tips.png"))
-    out.append(projection.plot_projection(result, filename=directory / "projection.png"))
+        jobs.append((directory / "tips.png", lambda f: tips.plot_tips(result, filename=f)))
+    jobs.append((directory / "projection.png",
+                 lambda f: projection.plot_projection(result, filename=f)))
     if result.excursion is not None:
-        out.append(excursion.plot_excursion(result.excursion, filename=directory / "excursion.png"))
-    out.append(projection.animate_separation(result, filename=directory / "separation.gif"))
+        jobs.append((directory / "excursion.png",
+                     lambda f: excursion.plot_excursion(result.excursion, filename=f)))
+    if animate:
+        jobs.append((directory / "separation.gif",
+                     lambda f: projection.animate_separation(result, filename=f)))
     if result.problem.mechanism.type == "springs":
-        out.append(disturbance.plot_disturbance(result, filename=directory / "core_disturbance.png"))
-    return out
+        jobs.append((directory / "core_disturbance.png",
+                     lambda f: disturbance.plot_disturbance(result, filename=f)))
+    return _draw(jobs)
+
+
+def _draw(jobs: list) -> list[Path]:
+    """Run the figure jobs ``(path, draw(path))`` in order. (Drawing half
+    of them in a forked child was measured not to pay: 1.5 s serial
+    against 1.6-2.4 s forked for Example 1, the child's copy-on-write
+    faults and the machine's other load eating the second core.)"""
+    return [draw(path) for path, draw in jobs]

@@ -202,9 +202,9 @@ def reliable_solve(problem, *, verbose: bool = False, progress=None,
     start = time.perf_counter()
     history: list[dict] = []
     directions: list[np.ndarray] = []
-    robust = None  # the scenario-robust design (no design-point scenario)
-    best = None  # (objective, result, certificate) of the least costly certified design
-    result = None
+    robust: DesignResult | None = None  # the scenario-robust design (no design-point scenario)
+    best: tuple[float, DesignResult, Assessment] | None = None  # the least costly certified design
+    result: DesignResult | None = None
     for iteration in range(req.max_iterations):
         points = [design_point(spec, d, beta, chosen) for d in directions]
         current = with_scenarios(problem, points) if points else problem
@@ -244,7 +244,8 @@ def reliable_solve(problem, *, verbose: bool = False, progress=None,
         _, result, certificate = best
     else:
         certificate = None
-    robust_objective = robust.summary["objective"]["value"] if robust is not None else None
+    assert result is not None and robust is not None  # max_iterations >= 1: one solve at least
+    robust_objective = robust.summary["objective"]["value"]
     summary = dict(result.summary)
     last_ok = [h for h in history if "upper_bound" in h]
     summary["reliability"] = {
