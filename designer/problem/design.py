@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Literal
 
 from pydantic import Field
@@ -10,6 +11,17 @@ from designer.problem.types import Criterion, Real, StrictModel, zone_only
 
 OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
               "max_min_clearance")
+
+# Objectives that measure one kind of mechanism: its type, and the key paths
+# (patterns) of the design variables the objective changes with.
+_OBJECTIVE_NEEDS = {
+    "total_impulse": ("thrusters", "side thrusters", "thrust levels and burn times",
+                      r"mechanism\.thrusters\.\d+\.(thrust|burn\.[01])"),
+    "spring_energy": ("springs", "springs", "spring laws and compressions",
+                      r"mechanism\.springs\.\d+\.(stiffness|compression|force_polynomial\.\d+"
+                      r"|force_table\.(deflection|force)\.\d+)"),
+}
+MOMENT_OBJECTIVES = ("core_moment_peak", "core_moment_rms")
 
 
 class DesignVariable(StrictModel):
@@ -67,3 +79,34 @@ class Design(StrictModel):
     variables: list[DesignVariable] = Field(min_length=1)
     constraints: DesignConstraints = DesignConstraints()
     transcription: Transcription = Transcription()
+
+    def inapplicable(self, mechanism: str) -> list[tuple[str, str]]:
+        """(key path, message) for each part of the design that cannot apply
+        to a ``mechanism`` ("springs", "thrusters", "black_box"): an
+        objective that would be constant whatever the design, which IPOPT
+        would report "optimal" for nothing (issue 11). Only springs load the
+        core in the model (Eq. 14): thrusters act on the strap-ons alone and
+        the black box has no reaction modelled."""
+        out = []
+        kind = self.objective
+        if kind in _OBJECTIVE_NEEDS:
+            need, what, changes, pattern = _OBJECTIVE_NEEDS[kind]
+            if mechanism != need:
+                out.append(("design.objective",
+                            f"'{kind}' measures {what}, but the mechanism is '{mechanism}': "
+                            "it would be 0 whatever the design"))
+            elif not any(re.fullmatch(pattern, path) for v in self.variables for path in v.paths):
+                out.append(("design.objective",
+                            f"'{kind}' changes only with {changes}, and no design variable "
+                            "sets one: every design would have the same value"))
+        if kind in MOMENT_OBJECTIVES and mechanism != "springs":
+            why = ("acts on the strap-ons alone" if mechanism == "thrusters"
+                   else "has no reaction on the core modelled")
+            out.append(("design.objective",
+                        f"'{kind}' measures the mechanism's moment on the core, but mechanism "
+                        f"'{mechanism}' {why}: it would be 0 whatever the design"))
+        if self.constraints.max_core_moment is not None and mechanism != "springs":
+            out.append(("design.constraints.max_core_moment",
+                        f"mechanism '{mechanism}' puts no modelled moment on the core: "
+                        "the cap could never bind"))
+        return out
