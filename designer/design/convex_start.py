@@ -34,12 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from designer.criteria import history
-from designer.criteria.excursion import excursion_history
-from designer.design.nlp import expand_linked, surface_gap
-from designer.model.metrics import strapon_impulse, strapon_spring_energy
-from designer.simulation.metrics import moment_rms
-from designer.simulation.trajectory import compiled_model, integrate
+from designer.design.evaluate import Evaluator, violation
 
 FD_STEP = 1e-3
 """Finite-difference step, in units of each variable's scale."""
@@ -91,10 +86,10 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
     lower = np.array([v.lower for v in variables]) / scale
     upper = np.array([v.upper for v in variables]) / scale
     z = np.clip(np.array([start[n] for n in names]) / scale, lower, upper)
-    evaluator = _Evaluator(problem, scenarios)
+    evaluator = Evaluator(problem, scenarios)
     J, c = evaluator(dict(zip(names, z * scale)))
     J_ref = max(abs(J), 1e-9)
-    first = (J, _violation(c[evaluator.clearance_rows]), _violation(c))
+    first = (J, violation(c[evaluator.clearance_rows]), violation(c))
     accepted = 0
     k = 0
     for k in range(1, iterations + 1):
@@ -127,16 +122,12 @@ def convex_start(problem, scenarios: list[dict], start: dict, *, iterations: int
         "iterations": k, "accepted_steps": accepted, "simulations": evaluator.calls,
         "objective_start": first[0], "objective_end": J,
         "worst_margin_violation_start_m": first[1],
-        "worst_margin_violation_end_m": _violation(c[evaluator.clearance_rows]),
+        "worst_margin_violation_end_m": violation(c[evaluator.clearance_rows]),
         # every condition, the margins in m and the others relative to their bound
-        "worst_violation_start": first[2], "worst_violation_end": _violation(c),
+        "worst_violation_start": first[2], "worst_violation_end": violation(c),
         "values": values, "wall_time_s": time.perf_counter() - t_start,
     }
     return ConvexStart(values, report)
-
-def _violation(c: np.ndarray) -> float:
-    """The largest shortfall of a condition (0 when every one is kept)."""
-    return float(max(0.0, -c.min())) if len(c) else 0.0
 
 def _total_violation(c: np.ndarray) -> float:
     """The sum of the shortfalls: the merit of a step, as the QP's L1
@@ -157,85 +148,5 @@ def _gradients(evaluator, names, z, scale, lower, upper, J, c):
         g[i] = (Ji - J) / step
         A[:, i] = (ci - c) / step
     return g, A
-
-class _Evaluator:
-    """Objective and constraints of a design by forward simulation.
-
-    The constraints of each scenario, in this order: the least clearance
-    minus the margin [m]; with ``[design.constraints]``, each separating
-    strap-on's radial gap at the window's end minus ``final_radial_gap``
-    [m], its end rates' room below ``max_final_rate`` and the core moment's
-    below ``max_core_moment`` (relative to those bounds), and the least
-    permissible excursion's room above ``min_excursion_deg`` (relative).
-    """
-
-    def __init__(self, problem, scenarios):
-
-        self.problem = problem
-        self.spec = problem.design
-        self.scenarios = scenarios
-        self.compiled = compiled_model(problem)
-        self.expand = expand_linked
-        self.margin = self.spec.margin if self.spec.margin is not None else problem.clearance.margin
-        self.calls = 0
-        self.clearance_rows = None  # where the margins are among the constraints
-
-    def __call__(self, values: dict) -> tuple[float, np.ndarray]:
-
-        model = self.compiled.model
-        paths = self.expand(self.spec.variables, values)
-        objective, rows, clearance_rows = [], [], []
-        for sc in self.scenarios:
-            p = model.parameter_vector({**paths, **sc})
-            traj = integrate(self.compiled, p)
-            self.calls += 1
-            worst = history.least_clearance(traj, self.spec.criteria, self.margin)
-            clearance_rows.append(len(rows))
-            rows.append(worst - self.margin)
-            rows.extend(self._conditions(traj, p))
-            objective.append(self._objective(traj, p, worst))
-        self.clearance_rows = clearance_rows
-        J = max(objective) if self.spec.objective_scenario == "worst" else objective[0]
-        return float(J), np.array(rows)
-
-    def _conditions(self, traj, p) -> list[float]:
-        """``[design.constraints]`` of one simulation, >= 0 when kept."""
-        c = self.spec.constraints
-        model = self.compiled.model
-        out = []
-        if c.final_radial_gap is not None:
-
-            gaps = surface_gap(model, p, traj.evaluate("clearance_zone", [traj.end])[2][0])
-            out += [float(gaps[j - 1] - c.final_radial_gap) for j in model.separating]
-        if c.max_final_rate is not None:
-            x_end, _ = traj.states([traj.end])
-            for j in model.separating:
-                w = x_end[0, model.strapon_rate_slice(j)]
-                out.append(float(1.0 - np.abs(w).max() / c.max_final_rate))
-        if c.max_core_moment is not None:
-            peak = traj.core_moment(traj.nodes()).max()
-            out.append(float(1.0 - peak / c.max_core_moment))
-        if c.min_excursion_deg is not None:
-
-            least = min(np.degrees(excursion_history(traj)["min"]), 10 * c.min_excursion_deg)
-            out.append(float(least / c.min_excursion_deg - 1.0))
-        return out
-
-    def _objective(self, traj, p, worst) -> float:
-
-        kind = self.spec.objective
-        model = self.compiled.model
-        n_sep = len(model.separating)
-        if kind == "total_impulse":
-            return n_sep * float(strapon_impulse(model, p))
-        if kind == "spring_energy":
-            return n_sep * float(strapon_spring_energy(model, p))
-        if kind == "max_min_clearance":
-            return -worst
-        t = traj.nodes()
-        if kind == "core_moment_rms":
-
-            return moment_rms(traj, t)
-        return float(traj.core_moment(t).max())
 
 __all__ = ["ConvexStart", "convex_start"]

@@ -23,8 +23,10 @@ from pathlib import Path
 import numpy as np
 import tomlkit
 
+from designer.design.certificate import certify
 from designer.design.convex_start import convex_start
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
+from designer.design.phases import phases_of
 from designer.problem import scenarios as scenario_mod
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
@@ -37,6 +39,9 @@ VERIFY_TOL = 1e-3
 BACKOFF_TRIES = 3
 EXCURSION_TOL_DEG = 0.05
 """deg: an excursion shortfall below this is closed by a back-off too."""
+MAX_ROUNDS = 4
+"""Most re-solves after the first verified optimum: re-phasings and
+continuations from a better design the certificate found."""
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -173,7 +178,6 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     start = {v.name: (v.initial if v.initial is not None else leaves[v.name]) for v in spec.variables}
     scenarios = scenario_mod.expand(problem)
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
-    intervals = spec.transcription.intervals
     say = progress or (lambda message: None)
     say(f"simulating the starting design in {len(scenarios)} scenario(s)")
     start_sims = [simulate(problem, values={**expand_linked(spec.variables, start), **values},
@@ -185,59 +189,154 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
         say("improving the start by convex subproblems (cvxpy)")
         improved = convex_start(problem, scenarios, start)
         start, start_report = improved.values, improved.report
-    history = []
+    history: list = []
+    mesh = _Mesh(spec.transcription.intervals)
     warm = None
-    backoff = excursion_backoff = 0.0
-    refinements = backoffs = 0
-    nlp = None
+    certificate = None
+    rounds = 0
     while True:
-        if nlp is None:  # a new mesh: transcribe; a back-off only re-solves
-            say(f"building the NLP on {intervals} intervals and solving it (IPOPT)")
-            nlp = DesignNLP(problem, scenarios, start, intervals, verbose=verbose)
-        elif backoff or excursion_backoff:
-            say(f"re-solving with the margin backed off by {backoff * 1e6:.1f} um"
-                + (f" and the excursion by {excursion_backoff:.2g} deg" if excursion_backoff else ""))
-        sol = nlp.solve(warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
+        sol, verification, verified = _solve_verified(problem, scenarios, start, warm, mesh,
+                                                      history, margin, say, verbose)
+        if not verified:
+            break
+        changed = _sequence_changed(mesh.nlp, [r.trajectory_solution for r in verification])
+        history[-1]["event_sequence_agrees"] = not changed
+        if changed and rounds < MAX_ROUNDS:
+            # the optimum separates in another order than the NLP's phases: re-phase
+            say("the optimum's event sequence differs from the NLP's phases: re-phasing")
+            start, warm, rounds = sol.variables, None, rounds + 1
+            mesh.rebuild()
+            continue
+        say("certifying the optimum on the simulator (first-order check)")
+        certificate = certify(problem, scenarios, sol.variables)
+        history[-1]["certificate"] = {k: certificate.report()[k] for k in
+                                      ("certified", "best_improvement_found", "evaluations")}
+        say(f"certificate: {'certified' if certificate.certified else 'improvable'}, best "
+            f"improvement found {certificate.best_improvement_found:.3%} in "
+            f"{certificate.evaluations} simulations, {certificate.wall_time_s:.1f} s")
+        if certificate.certified or rounds >= MAX_ROUNDS:
+            break
+        # the simulator found a better design: continue from it (re-phased if it must be)
+        rounds += 1
+        better = _simulate_design(problem, scenarios, certificate.values)
+        start = certificate.values
+        if _sequence_changed(mesh.nlp, better):
+            warm = None
+            mesh.rebuild()
+        else:
+            warm = certificate.values
+    certified = bool(verified and certificate is not None and certificate.certified)
+    summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    if sol.status == "optimal" and verified and not certified:
+        summary["status"] = "uncertified"  # optimal for the NLP only: not claimed
+    summary["objective"]["value_sim"] = simulated_objective(spec, verification)
+    summary["optimality"] = (certificate.report() if certificate is not None and verified else
+                             {"certified": False, "method": "not checked: the design is not "
+                              "verified", "best_improvement_found": None, "evaluations": 0})
+    summary["start"] = start_report
+    text = design_toml(problem, expand_linked(spec.variables, sol.variables))
+    return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
+                        scenarios, summary, text, history)
+
+
+class _Mesh:
+    """The NLP of the current mesh: its intervals and, once built, the
+    transcription (rebuilt when the mesh or the phases change)."""
+
+    def __init__(self, intervals: int):
+        self.intervals = intervals
+        self.nlp = None
+        self.refinements = 0
+        self.backoff = 0.0
+        self.excursion_backoff = 0.0
+        self.backoffs = 0
+
+    def rebuild(self) -> None:
+        """Transcribe again at the next solve (new phases or a finer mesh)."""
+        self.nlp = None
+        self.backoff = self.excursion_backoff = 0.0
+        self.backoffs = 0
+
+
+def _solve_verified(problem, scenarios, start, warm, mesh, history, margin, say, verbose):
+    """Solve the NLP from ``start`` and re-verify it, backing off or refining
+    the mesh until the re-simulation keeps every margin (module docstring).
+    Appends each solve to ``history``; returns (solution, verification,
+    verified)."""
+    spec = problem.design
+    while True:
+        if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
+            say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
+            mesh.nlp = DesignNLP(problem, scenarios, start, mesh.intervals, verbose=verbose)
+        elif mesh.backoff or mesh.excursion_backoff:
+            say(f"re-solving with the margin backed off by {mesh.backoff * 1e6:.1f} um"
+                + (f" and the excursion by {mesh.excursion_backoff:.2g} deg"
+                   if mesh.excursion_backoff else ""))
+        else:
+            say("re-solving from the simulator's better design")
+        sol = mesh.nlp.solve(warm=warm, backoff=mesh.backoff,
+                             excursion_backoff=mesh.excursion_backoff)
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
         if sol.status != "failed":
             say("verifying the optimum by simulation")
-        data = editable_data(problem)
-        for path, value in expand_linked(spec.variables, sol.variables).items():
-            data = set_path(data, path, value)
-        optimum = problem_from_dict(data, source=problem.source)
-        verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
+        verification = (_verify(spec_optimum(problem, sol), scenarios, spec.criteria)
+                        if sol.status != "failed" else [])
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
         excursion_short = _excursion_shortfall(verification, spec)
         verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
-        objective_sim = simulated_objective(spec, verification)
-        history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
-                        "wall_time_s": sol.wall_time_s,
-                        "objective": sol.objective, "objective_sim": objective_sim,
+        history.append({"intervals": mesh.intervals, "status": sol.status,
+                        "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
+                        "objective": sol.objective,
+                        "objective_sim": simulated_objective(spec, verification),
                         "worst_clearance_sim": worst,
-                        "margin_backoff": backoff, "excursion_backoff_deg": excursion_backoff})
+                        "margin_backoff": mesh.backoff,
+                        "excursion_backoff_deg": mesh.excursion_backoff})
         if verified or sol.status != "optimal":
-            break
+            return sol, verification, verified
         warm = sol.variables
         small = worst >= margin - VERIFY_TOL and excursion_short <= EXCURSION_TOL_DEG
-        if small and backoffs < BACKOFF_TRIES:  # dips between collocation points
+        if small and mesh.backoffs < BACKOFF_TRIES:  # dips between collocation points
             if worst < margin:
-                backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
+                mesh.backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
             if excursion_short > 0:
-                excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
-            backoffs += 1
-        elif refinements < spec.transcription.max_refinements:
-            intervals *= 2
-            refinements += 1
-            nlp = None
+                mesh.excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
+            mesh.backoffs += 1
+        elif mesh.refinements < spec.transcription.max_refinements:
+            mesh.intervals *= 2
+            mesh.refinements += 1
+            mesh.nlp = None
+            mesh.backoff = mesh.excursion_backoff = 0.0
+            mesh.backoffs = 0
         else:
-            break
-    summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
-    summary["objective"]["value_sim"] = simulated_objective(spec, verification)
-    summary["start"] = start_report
-    text = design_toml(problem, expand_linked(spec.variables, sol.variables))
-    return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
-                        text, history)
+            return sol, verification, verified
+
+
+def spec_optimum(problem, sol):
+    """The problem with the NLP's design values filled in."""
+    data = editable_data(problem)
+    for path, value in expand_linked(problem.design.variables, sol.variables).items():
+        data = set_path(data, path, value)
+    return problem_from_dict(data, source=problem.source)
+
+
+def _simulate_design(problem, scenarios, values: dict) -> list:
+    """Trajectories of the design ``values`` (name -> value), one per scenario."""
+    paths = expand_linked(problem.design.variables, values)
+    return [simulate(problem, values={**paths, **sc}, estimate_error=False).trajectory_solution
+            for sc in scenarios]
+
+
+def _sequence_changed(nlp, trajectories) -> bool:
+    """Whether any scenario separates in another sequence of modes than the
+    phases the NLP was transcribed with (its starting simulation's)."""
+    for grid, traj in zip(nlp.grids, trajectories):
+        ours = [tuple(ph.mode) for ph in grid.phases]
+        theirs = [tuple(ph.mode) for ph in phases_of(traj)]
+        if ours != theirs:
+            return True
+    return False
+
 
 def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified, margin,
              history) -> dict:

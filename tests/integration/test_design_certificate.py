@@ -1,0 +1,69 @@
+"""The certificate of optimality on the simulator (issue 11, item 3).
+
+The test problem is that of tests/integration/test_design.py: Example 1
+case 1 with one design variable, the bottom thruster's level, chosen for
+the least total impulse keeping a 0.05 m zone margin. Its optimum is the
+least level whose simulated least clearance is the margin (a bisection of
+forward simulations finds it independently), and the impulse grows with
+the level: a level above it is feasible and improvable.
+"""
+
+from __future__ import annotations
+
+import pytest
+from scipy.optimize import brentq
+
+import designer
+from designer.design.certificate import IMPROVEMENT, certify, polish
+from tests.integration.test_design import MARGIN, _min_zone, one_variable
+
+PATH = "mechanism.thrusters.1.thrust"
+BURN = 1.5  # s, both thrusters burn over the whole window
+
+
+def _impulse(level):
+    """Two strap-ons, the top thruster at 4 kN and the bottom one at ``level``."""
+    return 2 * (4.0e3 + level) * BURN
+
+
+@pytest.fixture(scope="module")
+def threshold():
+    return brentq(lambda T: _min_zone(T) - MARGIN, 4.0e3, 8.0e3, xtol=1e-6)
+
+
+def test_planted_point_above_the_optimum_is_improvable(threshold):
+    """At 7 kN (about 1.9 kN above the least level keeping the margin) the
+    certificate finds a feasible design at least 0.1 % better, and says so."""
+    problem = one_variable()
+    cert = certify(problem, [{}], {PATH: 7.0e3})
+    assert not cert.certified
+    assert cert.best_improvement_found > IMPROVEMENT
+    assert cert.objective == pytest.approx(_impulse(7.0e3), rel=1e-12)
+    better = cert.values[PATH]
+    assert threshold <= better < 7.0e3  # feasible (margin kept exactly) and lower
+    assert cert.best_objective == pytest.approx(_impulse(better), rel=1e-12)
+    assert cert.evaluations > 3
+
+
+def test_polish_reaches_the_optimum(threshold):
+    """Repeated certificates from the planted point walk down to the least
+    level keeping the margin: the last is certified, its level within
+    0.1 % of the impulse of the bisected threshold (the certificate's own
+    resolution) and never below it (the margin is kept exactly)."""
+    values, rounds = polish(one_variable(), [{}], {PATH: 7.0e3})
+    assert rounds[-1].certified and not rounds[0].certified
+    level = values[PATH]
+    assert level >= threshold - 1e-6
+    assert _impulse(level) <= _impulse(threshold) * (1 + IMPROVEMENT)
+
+
+def test_solved_optimum_is_certified(threshold):
+    """The NLP's verified optimum of the same problem is certified: no
+    feasible step improves it by 0.1 %, and design.json says how it was
+    checked."""
+    s = designer.solve(one_variable()).summary
+    assert s["status"] == "optimal" and s["verified"]
+    opt = s["optimality"]
+    assert opt["certified"] and opt["best_improvement_found"] <= IMPROVEMENT
+    assert opt["evaluations"] > 0 and "simulator" in opt["method"]
+    assert s["variables"][PATH] == pytest.approx(threshold, abs=1.0)
