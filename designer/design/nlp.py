@@ -76,6 +76,8 @@ class NLPSolution:
     states: list  # per scenario: (t (M,), x (M, nx)) at every collocation point
     hessian_evaluations: int = 0  # exact Hessians IPOPT evaluated (0 with limited-memory)
     intervals: list = field(default_factory=list)  # per scenario: intervals of its phases in all
+    # (scenario, condition, strap-on or None) -> d(objective)/d(bound), objective units per bound unit
+    condition_multipliers: dict = field(default_factory=dict)
 
 def _objective_value(kind, J, M_ref):
     if kind == "core_moment_peak":
@@ -376,25 +378,38 @@ class DesignNLP:
             J, J_scale = -zmin, 1.0
         opti.minimize(J)
 
-        # further constraints
+        # further constraints, each kept with d(dual)/d(bound) for the report:
+        # (scenario, condition, strap-on or None, constraint, factor) such that
+        # d(objective)/d(bound) = factor * sum(dual) in the NLP's scaled objective
         c = spec.constraints
-        for sg in grids:
+        conditions = []
+        for s_i, sg in enumerate(grids):
             reps = sg.reps
             if c.final_radial_gap is not None:
                 r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
                 gaps = surface_gap(model, sg.p, r)
                 for j in reps:
-                    opti.subject_to(gaps[j - 1] >= c.final_radial_gap)
+                    con = gaps[j - 1] >= c.final_radial_gap
+                    opti.subject_to(con)
+                    conditions.append((s_i, "final_radial_gap", j, con, 1.0, False))
             if c.max_final_rate is not None:
                 for j in reps:
                     w = sg.x_end[model.strapon_rate_slice(j)]
-                    opti.subject_to(opti.bounded(-c.max_final_rate, w, c.max_final_rate))
+                    con = opti.bounded(-c.max_final_rate, w, c.max_final_rate)
+                    opti.subject_to(con)
+                    # raising the bound relaxes both sides: -|dual| per unit
+                    conditions.append((s_i, "max_final_rate", j, con, -1.0, True))
             if c.max_core_moment is not None:
                 cap = (c.max_core_moment / M_ref) ** 2
                 for d, _, _ in sg.moments:
-                    opti.subject_to(ca.sum1(d**2).T <= cap)
+                    con = ca.sum1(d**2).T <= cap
+                    opti.subject_to(con)
+                    conditions.append((s_i, "max_core_moment", None, con,
+                                       -2 * c.max_core_moment / M_ref**2, False))
             if c.min_excursion_deg is not None:
-                _excursion_constraints(opti, model, fixed, sg, zeta_par)
+                con = _excursion_constraints(opti, model, fixed, sg, zeta_par)
+                if con is not None:
+                    conditions.append((s_i, "min_excursion_deg", None, con, np.pi / 180, False))
 
         ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
                  "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
@@ -406,6 +421,7 @@ class DesignNLP:
         self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
         self.paths, self.scale, self.lower, self.upper = paths, scale, lower, upper
         self.lo_con, self.up_con, self.grids = lo_con, up_con, grids
+        self.conditions = conditions
         self.guess = opti.initial()  # the starting simulation's states, for every solve
 
     def solve(self, warm: dict | None = None, backoff: float = 0.0,
@@ -462,6 +478,7 @@ class DesignNLP:
 
         to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
         sens = 0.0
+        margin_by_scenario: dict = {}
         report = []
         for s_i, sg in enumerate(grids):
             for ph_i, con in enumerate(sg.margin_constraints):
@@ -469,6 +486,7 @@ class DesignNLP:
                 if lam is None:
                     continue
                 sens += float(np.sum(lam))
+                margin_by_scenario[s_i] = margin_by_scenario.get(s_i, 0.0) + float(np.sum(lam))
                 G = np.atleast_1d(val(ca.vec(sg.clearance[ph_i])))
                 active = int(np.sum(G - margin < 1e-6))
                 if active:
@@ -482,6 +500,18 @@ class DesignNLP:
             side = "lower" if abs(zv[i] - lower[i]) < 1e-6 else "upper" if abs(zv[i] - upper[i]) < 1e-6 else None
             bounds[path] = (lo_d * to_units, up_d * to_units, side)
 
+        # [design.constraints]: d(objective)/d(bound) per condition, scenario and strap-on;
+        # the margin's per scenario (their sum is margin_sensitivity)
+        multipliers = {(s_i, "clearance_margin", None): float(m) * to_units
+                       for s_i, m in margin_by_scenario.items()}
+        for s_i, name, j, cons, factor, absolute in self.conditions:
+            for con in cons if isinstance(cons, list) else [cons]:
+                lam = dual(con)
+                if lam is None:
+                    continue
+                total = float(np.sum(np.abs(lam) if absolute else lam))
+                key = (s_i, name, j)
+                multipliers[key] = multipliers.get(key, 0.0) + factor * total * to_units
         min_clear, moment_hist, clear_hist, states = [], [], [], []
         for sg in grids:
             per = {}
@@ -505,9 +535,9 @@ class DesignNLP:
                            variables, min_clear, sens * to_units, bounds, report,
                            moment_hist, clear_hist, states,
                            int(stats.get("n_call_nlp_hess_l", 0)),
-                           [int(sum(sg.intervals)) for sg in grids])
+                           [int(sum(sg.intervals)) for sg in grids], multipliers)
 
-def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
+def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> list | None:
     """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] (an NLP parameter) at
     every collocation point, for every representative strap-on.
 
@@ -515,13 +545,15 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
     angle: smooth while the binding contact event stays the same, with
     kinks where it changes. It is used as it is (no smoothing): IPOPT
     converges when the binding event does not switch at the optimum, and
-    the verification checks ζ by simulation either way."""
+    the verification checks ζ by simulation either way. Returns the
+    constraints (one per phase with a released strap-on), None if none."""
 
     full = excursion.build(model)
     x, t, p, mode = (ca.SX.sym("x", model.nx), ca.SX.sym("t"), ca.SX.sym("p", len(model.paths)),
                      ca.SX.sym("mode", model.modes.size))
     zeta = ca.Function("excursion_zeta", [x, t, p, mode], [full(x, t, p, mode)[0]])
     rows = [j - 1 for j in sg.reps]
+    cons = []
     for ph, grid in zip(sg.phases, sg.grids):
         released = [j - 1 for j in sg.reps if ph.mode[model.modes.released(j)]]
         if not released:
@@ -529,7 +561,10 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> None:
         M = grid.size
         Z = fixed.get("excursion", ph.mode, zeta).map(M)(grid.X, grid.t, ca.repmat(sg.p, 1, M))
         keep = [r for r in rows if r in released]
-        opti.subject_to(ca.vec(Z[keep, :]) >= zeta_min)
+        con = ca.vec(Z[keep, :]) >= zeta_min
+        opti.subject_to(con)
+        cons.append(con)
+    return cons or None
 
 class _ModeFunctions:
     """Model functions with the mode fixed (its zeros and ones folded away),

@@ -17,16 +17,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import tomlkit
 
-from designer.design.certificate import certify
+from designer.design.certificate import certify, polish
 from designer.design.convex_start import convex_start
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.design.phases import phases_of
+from designer.design.report import conditions_report
 from designer.problem import scenarios as scenario_mod
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
@@ -40,8 +41,9 @@ BACKOFF_TRIES = 3
 EXCURSION_TOL_DEG = 0.05
 """deg: an excursion shortfall below this is closed by a back-off too."""
 MAX_ROUNDS = 4
-"""Most re-solves after the first verified optimum: re-phasings and
-continuations from a better design the certificate found."""
+"""Most continuations from a better design the certificate found."""
+MAX_REPHASES = 4
+"""Most re-phasings (a transcription rebuilt from the optimum's simulation)."""
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -128,6 +130,18 @@ def simulated_objective(spec, verification) -> float | None:
 
     return max(moment_rms(r.trajectory_solution, r.disturbance_times) for r in use)
 
+def simulated_or_exact(spec, sol, verification) -> float:
+    """The objective as the simulator measures it: the re-simulated moment,
+    or the NLP's exact value for the others (parameters only)."""
+    sim = simulated_objective(spec, verification)
+    return sol.objective if sim is None else sim
+
+
+def _kept(result, spec, margin) -> bool:
+    """Whether a re-simulation keeps every margin of the design's criteria."""
+    return min(_min_clearances(result)[c] for c in spec.criteria) >= margin
+
+
 def _excursion_shortfall(verification, spec) -> float:
     """deg by which the re-simulations' least permissible core excursion
     falls short of ``min_excursion_deg`` (0 when kept or not asked for)."""
@@ -193,20 +207,21 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     mesh = _Mesh(spec.transcription.intervals)
     warm = None
     certificate = None
+    better = None  # a feasible design the certificate found better than the NLP's
+    converged = None  # the last NLP solution that converged
     rounds = 0
     while True:
-        sol, verification, verified = _solve_verified(problem, scenarios, start, warm, mesh,
+        mesh.start = start
+        sol, verification, verified = _solve_verified(problem, scenarios, warm, mesh,
                                                       history, margin, say, verbose)
+        if sol.status == "optimal":
+            converged = sol
         if not verified:
             break
-        changed = _sequence_changed(mesh.nlp, [r.trajectory_solution for r in verification])
-        history[-1]["event_sequence_agrees"] = not changed
-        if changed and rounds < MAX_ROUNDS:
-            # the optimum separates in another order than the NLP's phases: re-phase
-            say("the optimum's event sequence differs from the NLP's phases: re-phasing")
-            start, warm, rounds = sol.variables, None, rounds + 1
-            mesh.rebuild()
-            continue
+        if better is not None and (simulated_or_exact(spec, sol, verification)
+                                   > better.best_objective):
+            break  # the re-solve did not reach the simulator's better design: polish that
+        better = None
         say("certifying the optimum on the simulator (first-order check)")
         certificate = certify(problem, scenarios, sol.variables)
         history[-1]["certificate"] = {k: certificate.report()[k] for k in
@@ -214,19 +229,43 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
         say(f"certificate: {'certified' if certificate.certified else 'improvable'}, best "
             f"improvement found {certificate.best_improvement_found:.3%} in "
             f"{certificate.evaluations} simulations, {certificate.wall_time_s:.1f} s")
-        if certificate.certified or rounds >= MAX_ROUNDS:
+        if certificate.certified:
+            break
+        if rounds >= MAX_ROUNDS or mesh.rephase_failed:
+            better = certificate  # polished on the simulator below
             break
         # the simulator found a better design: continue from it (re-phased if it must be)
         rounds += 1
-        better = _simulate_design(problem, scenarios, certificate.values)
+        better = certificate
         start = certificate.values
-        if _sequence_changed(mesh.nlp, better):
+        if _sequence_changed(mesh.nlp, _simulate_design(problem, scenarios, start)):
+            say("the better design separates in another sequence: re-phasing")
             warm = None
             mesh.rebuild()
         else:
             warm = certificate.values
+    source = "nlp"
+    if better is not None and converged is not None:
+        # the NLP could not reach (or failed from) the feasible design the
+        # simulator found better: polish that one on the simulator alone
+        say("polishing the simulator's better design by certificates (the NLP did not reach it)")
+        values, passes = polish(problem, scenarios, better.values)
+        certificate = passes[-1]
+        history.append({"polish": [c.report()["best_improvement_found"] for c in passes],
+                        "evaluations": sum(c.evaluations for c in passes),
+                        "objective_sim": certificate.objective})
+        sol = replace(converged, variables=values, objective=certificate.objective,
+                      status="optimal")
+        verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
+        verified = all(_kept(r, spec, margin) for r in verification) and \
+            _excursion_shortfall(verification, spec) == 0.0
+        source = "polish"
     certified = bool(verified and certificate is not None and certificate.certified)
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    summary["solution_source"] = (
+        "nlp" if source == "nlp" else
+        "simulator polish of a design better than the NLP's optimum (the NLP fields: "
+        "min_clearance_nlp, multipliers, solver, are those of the last converged NLP)")
     if sol.status == "optimal" and verified and not certified:
         summary["status"] = "uncertified"  # optimal for the NLP only: not claimed
     summary["objective"]["value_sim"] = simulated_objective(spec, verification)
@@ -234,6 +273,9 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
                              {"certified": False, "method": "not checked: the design is not "
                               "verified", "best_improvement_found": None, "evaluations": 0})
     summary["start"] = start_report
+    if verification:
+        summary["conditions"] = conditions_report(problem, scenarios, sol.variables,
+                                                  sol.condition_multipliers)
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
                         scenarios, summary, text, history)
@@ -245,6 +287,9 @@ class _Mesh:
 
     def __init__(self, intervals: int):
         self.intervals = intervals
+        self.start: dict = {}  # the design whose simulation gives the phases
+        self.rephases = 0
+        self.rephase_failed = False  # a re-phased transcription did not converge
         self.nlp = None
         self.refinements = 0
         self.backoff = 0.0
@@ -258,16 +303,18 @@ class _Mesh:
         self.backoffs = 0
 
 
-def _solve_verified(problem, scenarios, start, warm, mesh, history, margin, say, verbose):
-    """Solve the NLP from ``start`` and re-verify it, backing off or refining
-    the mesh until the re-simulation keeps every margin (module docstring).
-    Appends each solve to ``history``; returns (solution, verification,
-    verified)."""
+def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbose):
+    """Solve the NLP of ``mesh`` and re-verify it: re-phase when the
+    optimum separates in another sequence than the NLP's phases, back off
+    or refine the mesh until the re-simulation keeps every margin (module
+    docstring). Appends each solve to ``history``; returns (solution,
+    verification, verified)."""
     spec = problem.design
+    previous = None  # the verified solve before a re-phasing, kept should the new one fail
     while True:
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
-            mesh.nlp = DesignNLP(problem, scenarios, start, mesh.intervals, verbose=verbose)
+            mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose)
         elif mesh.backoff or mesh.excursion_backoff:
             say(f"re-solving with the margin backed off by {mesh.backoff * 1e6:.1f} um"
                 + (f" and the excursion by {mesh.excursion_backoff:.2g} deg"
@@ -292,7 +339,25 @@ def _solve_verified(problem, scenarios, start, warm, mesh, history, margin, say,
                         "worst_clearance_sim": worst,
                         "margin_backoff": mesh.backoff,
                         "excursion_backoff_deg": mesh.excursion_backoff})
-        if verified or sol.status != "optimal":
+        if sol.status != "optimal":
+            if previous is not None:  # the re-phased NLP failed: keep the verified optimum
+                say("the re-phased NLP failed; keeping the verified optimum before it")
+                history[-1]["kept_previous"] = True
+                mesh.rephase_failed = True
+                return previous
+            return sol, verification, verified
+        changed = _sequence_changed(mesh.nlp, [r.trajectory_solution for r in verification])
+        history[-1]["event_sequence_agrees"] = not changed
+        if changed and mesh.rephases < MAX_REPHASES:
+            # phases (and their intervals) from the optimum's own simulation
+            say("the optimum's event sequence differs from the NLP's phases: re-phasing")
+            if verified:
+                previous = (sol, verification, verified)
+            mesh.start, warm = sol.variables, None
+            mesh.rephases += 1
+            mesh.rebuild()
+            continue
+        if verified:
             return sol, verification, verified
         warm = sol.variables
         small = worst >= margin - VERIFY_TOL and excursion_short <= EXCURSION_TOL_DEG
@@ -303,11 +368,12 @@ def _solve_verified(problem, scenarios, start, warm, mesh, history, margin, say,
                 mesh.excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
             mesh.backoffs += 1
         elif mesh.refinements < spec.transcription.max_refinements:
+            # a finer mesh, its intervals shared by the optimum's simulation
+            # (the start's phase durations can be far from the optimum's)
             mesh.intervals *= 2
             mesh.refinements += 1
-            mesh.nlp = None
-            mesh.backoff = mesh.excursion_backoff = 0.0
-            mesh.backoffs = 0
+            mesh.start, warm = sol.variables, None
+            mesh.rebuild()
         else:
             return sol, verification, verified
 
