@@ -8,7 +8,14 @@ single shooting — designer's forward simulator inside
 end gap) at every output sample of every scenario as constraints, the peak
 moment in epigraph form, finite-difference gradients — and the objective
 it reaches beside the collocation's (re-simulated for the peak moment).
-Timings are printed, never asserted.
+Then, for every bundled design (``--quick``: the two Configuration A
+ones), side by side in the same run: designer's wall time, verified
+objective, certificate and starts used, against a derivative-free peer —
+scipy's COBYLA over the forward simulator with the exact criteria
+(designer.design.evaluate.Evaluator: the same bounds, margins and
+``[design.constraints]``), a fixed budget of :data:`PEER_BUDGET`
+evaluations, started from the problem's values — and the ratio of their
+times. Timings are printed, never asserted.
 """
 
 from __future__ import annotations
@@ -29,6 +36,63 @@ from designer.problem.scenarios import expand  # noqa: E402
 from designer.simulation.trajectory import compiled_model, integrate  # noqa: E402
 
 DESIGNS = ["config-a-thruster-design", "config-a-spring-design"]
+ALL_DESIGNS = DESIGNS + ["six-strapon-spring-design"]
+PEER_BUDGET = 400
+"""Evaluations (each simulates every scenario) COBYLA may spend."""
+
+
+def cobyla_peer(problem, budget: int = PEER_BUDGET):
+    """COBYLA over the simulator: the objective and every condition of
+    the Evaluator (>= 0 when kept) and the bounds, in scaled variables.
+    Returns (best feasible objective or None, time [s], evaluations)."""
+    from designer.design.evaluate import Evaluator
+    from designer.problem.paths import numeric_leaves, problem_data
+
+    spec = problem.design
+    leaves = numeric_leaves(problem_data(problem))
+    names = [v.name for v in spec.variables]
+    x0 = np.array([v.initial if v.initial is not None else leaves[v.name] for v in spec.variables])
+    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(x), 1e-9)
+                      for v, x in zip(spec.variables, x0)])
+    lo = np.array([v.lower for v in spec.variables]) / scale
+    up = np.array([v.upper for v in spec.variables]) / scale
+    ev = Evaluator(problem, expand(problem))
+    best = [None]
+    cache = {}
+
+    def run(z):
+        key = tuple(np.round(z, 15))
+        if key not in cache:
+            J, c = ev(dict(zip(names, np.clip(z, lo, up) * scale)))
+            cache[key] = (J, c)
+            if (not len(c) or c.min() >= 0) and (best[0] is None or J < best[0]):
+                best[0] = J
+        return cache[key]
+
+    J0 = abs(run(x0 / scale)[0]) or 1.0
+    cons = [{"type": "ineq", "fun": lambda z: run(z)[1]},
+            {"type": "ineq", "fun": lambda z: np.concatenate([z - lo, up - z])}]
+    tic = time.perf_counter()
+    minimize(lambda z: run(z)[0] / J0, x0 / scale, method="COBYLA", constraints=cons,
+             options={"maxiter": budget, "rhobeg": 0.1, "tol": 1e-6})
+    return best[0], time.perf_counter() - tic, len(cache)
+
+
+def peer_table(names):
+    """designer against COBYLA on each design, one row each."""
+    print(f"\n{'design problem':<28}{'designer':>12}{'certified':>10}{'starts':>7}{'time [s]':>10}"
+          f"{'COBYLA':>12}{'evals':>7}{'time [s]':>10}{'time ratio':>11}")
+    for name in names:
+        problem = designer.load_problem(HERE.parent / "problems" / f"{name}.toml")
+        tic = time.perf_counter()
+        s = designer.solve(problem).summary
+        wall = time.perf_counter() - tic
+        J = s["objective"]["value_sim"] if s["objective"]["value_sim"] is not None else s["objective"]["value"]
+        peer, t_peer, evals = cobyla_peer(problem)
+        ok = "yes" if s["optimality"]["certified"] else "no"
+        print(f"{name:<28}{J:>12.6g}{ok:>10}{len(s.get('starts', [None])):>7}{wall:>10.1f}"
+              f"{(peer if peer is not None else float('nan')):>12.6g}{evals:>7}{t_peer:>10.1f}"
+              f"{t_peer / wall:>10.1f}x")
 
 
 def single_shooting(problem):
@@ -155,4 +219,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if "--peers-only" not in sys.argv:
+        main()
+    peer_table(DESIGNS if "--quick" in sys.argv else ALL_DESIGNS)

@@ -37,9 +37,11 @@ from designer.design.evaluate import Evaluator
 
 FD_STEP = 1e-4
 """Central-difference step, in units of each variable's scale."""
-RADII = (0.1, 0.02, 0.004)
+RADII = (0.1, 0.02, 0.004, 0.001)
 """Trust radii of the descent QP, in scaled variables."""
 STEPS = (1.0, 0.5, 0.25)
+POLL = (0.02, 0.004, 0.001)
+"""Compass-poll radii, in scaled variables."""
 IMPROVEMENT = 1e-3
 """Relative improvement beyond which a design is not optimal (issue 11: 0.1 %)."""
 ACTIVE = 1e-2
@@ -53,7 +55,8 @@ CORRECTION_AIM = 1e-6
 DEBUG = False
 METHOD = ("first-order check on the forward simulator: central differences of the "
           "objective pieces and near-active conditions, descent QP in the bounds (cvxpy) "
-          "at trust radii 0.1, 0.02, 0.004 with steps along it, and a compass poll; "
+          "at trust radii 0.1, 0.02, 0.004, 0.001 with steps along it, and a compass poll "
+          "at 0.02, 0.004, 0.001; "
           f"certified when no feasible step improves the objective by more than "
           f"{IMPROVEMENT:.1%}")
 
@@ -212,12 +215,15 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
         if done:
             break
 
-    # 4. compass poll at the smallest radius
-    if not done:
+    # 4. compass poll at shrinking radii (directions the differences cannot
+    # see: across a kink of a piece, where a mode's peak changes hands)
+    for radius in POLL:
+        if done:
+            break
         for i in range(len(z0)):
             for sign in (1.0, -1.0):
                 z = z0.copy()
-                z[i] = np.clip(z[i] + sign * RADII[-1], lower[i], upper[i])
+                z[i] = np.clip(z[i] + sign * radius, lower[i], upper[i])
                 if z[i] != z0[i] and consider(z) and stop_early:
                     done = True
                     break

@@ -244,16 +244,18 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
             mesh.rebuild()
         else:
             warm = certificate.values
-    source = "nlp"
+    source, polished = "nlp", None
     if better is not None and converged is not None:
         # the NLP could not reach (or failed from) the feasible design the
         # simulator found better: polish that one on the simulator alone
         say("polishing the simulator's better design by certificates (the NLP did not reach it)")
         values, passes = polish(problem, scenarios, better.values)
         certificate = passes[-1]
-        history.append({"polish": [c.report()["best_improvement_found"] for c in passes],
-                        "evaluations": sum(c.evaluations for c in passes),
-                        "objective_sim": certificate.objective})
+        polished = {"start_objective": better.best_objective, "objective": certificate.objective,
+                    "rounds": len(passes),
+                    "improvements": [c.best_improvement_found for c in passes],
+                    "evaluations": sum(c.evaluations for c in passes),
+                    "wall_time_s": sum(c.wall_time_s for c in passes)}
         sol = replace(converged, variables=values, objective=certificate.objective,
                       status="optimal")
         verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
@@ -266,6 +268,8 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
         "nlp" if source == "nlp" else
         "simulator polish of a design better than the NLP's optimum (the NLP fields: "
         "min_clearance_nlp, multipliers, solver, are those of the last converged NLP)")
+    if polished is not None:
+        summary["polish"] = polished
     if sol.status == "optimal" and verified and not certified:
         summary["status"] = "uncertified"  # optimal for the NLP only: not claimed
     summary["objective"]["value_sim"] = simulated_objective(spec, verification)
