@@ -293,6 +293,7 @@ class _Mesh:
         self.intervals = intervals
         self.start: dict = {}  # the design whose simulation gives the phases
         self.rephases = 0
+        self.tried: set = set()  # mode sequences transcribed so far
         self.rephase_failed = False  # a re-phased transcription did not converge
         self.nlp = None
         self.refinements = 0
@@ -350,8 +351,15 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
                 mesh.rephase_failed = True
                 return previous
             return sol, verification, verified
-        changed = _sequence_changed(mesh.nlp, [r.trajectory_solution for r in verification])
+        trajs = [r.trajectory_solution for r in verification]
+        changed = _sequence_changed(mesh.nlp, trajs)
         history[-1]["event_sequence_agrees"] = not changed
+        mesh.tried.add(_sequence(mesh.nlp))
+        if changed and _sequence_of(trajs) in mesh.tried:
+            # back to a sequence already solved: the optimum sits where the two
+            # meet (a phase of zero length); the certificate judges it
+            history[-1]["rephase"] = "cycle: the optimum's sequence was solved before"
+            changed = False
         if changed and mesh.rephases < MAX_REPHASES:
             # phases (and their intervals) from the optimum's own simulation
             say("the optimum's event sequence differs from the NLP's phases: re-phasing")
@@ -397,15 +405,20 @@ def _simulate_design(problem, scenarios, values: dict) -> list:
             for sc in scenarios]
 
 
+def _sequence(nlp) -> tuple:
+    """The NLP's phases as mode sequences, one per scenario."""
+    return tuple(tuple(tuple(ph.mode) for ph in grid.phases) for grid in nlp.grids)
+
+
+def _sequence_of(trajectories) -> tuple:
+    """The simulated mode sequences, one per scenario."""
+    return tuple(tuple(tuple(ph.mode) for ph in phases_of(t)) for t in trajectories)
+
+
 def _sequence_changed(nlp, trajectories) -> bool:
     """Whether any scenario separates in another sequence of modes than the
     phases the NLP was transcribed with (its starting simulation's)."""
-    for grid, traj in zip(nlp.grids, trajectories):
-        ours = [tuple(ph.mode) for ph in grid.phases]
-        theirs = [tuple(ph.mode) for ph in phases_of(traj)]
-        if ours != theirs:
-            return True
-    return False
+    return _sequence(nlp) != _sequence_of(trajectories)
 
 
 def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified, margin,
