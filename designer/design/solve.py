@@ -256,8 +256,10 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
                     "improvements": [c.best_improvement_found for c in passes],
                     "evaluations": sum(c.evaluations for c in passes),
                     "wall_time_s": sum(c.wall_time_s for c in passes)}
+        empty = (np.zeros(0), np.zeros(0))  # no collocation points of this design to show
         sol = replace(converged, variables=values, objective=certificate.objective,
-                      status="optimal")
+                      status="optimal", moment_history=[empty for _ in scenarios],
+                      clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
         verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
         verified = all(_kept(r, spec, margin) for r in verification) and \
             _excursion_shortfall(verification, spec) == 0.0

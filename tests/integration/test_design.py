@@ -254,7 +254,9 @@ def _initial_imbalance(v):
 def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
     """The six-strap-on design's weak-spring scenario alone (84 states,
     fifteen phases, two of them 1e-7 s long) on a coarse mesh: IPOPT
-    converges in few iterations to the optimum of the full problem, whose
+    converges in few iterations to the optimum of the start's event
+    sequence (not the real problem's: see
+    test_six_strapon_spring_design_is_optimal_and_verified), whose
     peak is the imbalance at release (mesh independent): 22 iterations,
     about 40 s. With IPOPT's default MUMPS pivot threshold the same solve
     took 83 iterations and 6.5 minutes (about 14 factorisations per
@@ -275,16 +277,22 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
 @pytest.mark.slow
 def test_six_strapon_spring_design_is_optimal_and_verified():
     """The bundled six-strap-on design (both scenarios, 30 intervals, 28,253
-    variables) is optimal and verified: every margin kept in both
-    re-simulations, the 0.5 m final gap met, the peak moment the weak
-    scenario's imbalance at release. About a minute; the fast test of the
-    same behaviour is test_six_strapon_weak_scenario_converges_on_a_coarse_mesh."""
+    variables). The first NLP keeps the start's event sequence and stops at
+    331.5 N m, where the weak strap-on's aft spring lets go just as the third
+    pair is released; its re-simulation separates otherwise, and the
+    certificate finds feasible designs below it. The result is verified
+    and certified at or below the 304 N m a derivative-free search found
+    (issue 11), with every margin and the 0.5 m end gap kept in both
+    re-simulations. Some minutes."""
     r = designer.solve(designer.load_problem(PROBLEMS / f"{SIX}.toml"))
     s = r.summary
-    assert s["status"] == "optimal" and s["verified"]
+    assert s["status"] == "optimal" and s["verified"] and s["optimality"]["certified"]
     assert all(sc["margin_kept_sim"] for sc in s["scenarios"])
-    assert s["objective"]["value"] == pytest.approx(331.536, rel=1e-3)
-    assert s["objective"]["value_sim"] == pytest.approx(s["objective"]["value"], rel=1e-4)
+    assert s["mesh_history"][0]["objective"] == pytest.approx(331.536, rel=1e-3)
+    assert s["mesh_history"][0]["event_sequence_agrees"] is False
+    assert s["objective"]["value_sim"] <= 304.0
+    gaps = [c for c in s["conditions"] if c["condition"] == "final_radial_gap"]
+    assert len(gaps) == 12 and min(c["value"] for c in gaps) >= 0.5
     assert s["scenarios"][0]["peak_core_moment_sim"] < 1e-6  # opposite pairs cancel
 
 
