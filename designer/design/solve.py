@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import tomlkit
 
 from designer.design.certificate import certify, polish
 from designer.design.convex_start import convex_start
+from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.design.phases import phases_of
 from designer.design.report import conditions_report
@@ -164,8 +166,15 @@ def _min_clearances(result) -> dict:
             out[name] = min(out.get(name, np.inf), value)
     return out
 
-def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
+def solve(problem, *, verbose: bool = False, progress=None, workers: int = 1,
+          start: dict | None = None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
+
+    With ``[design] multistart = N`` also from N seeded Latin-hypercube
+    starts (:mod:`designer.design.multistart`), solved in ``workers``
+    processes; the best verified and certified optimum is kept and
+    re-solved here from its values, so the result does not depend on
+    ``workers``; ``summary["multistart"]`` lists every start.
 
     Parameters
     ----------
@@ -176,6 +185,11 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     progress : callable, optional
         ``progress(message)`` at each stage (start, NLP build and solve,
         verification), for a long solve's progress display.
+    workers : int
+        Processes for the multistart's starts (1: in this process).
+    start : dict, optional
+        Variable name -> starting value, instead of the problem's (no
+        convex start, no multistart).
 
     Returns
     -------
@@ -187,9 +201,60 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     spec = problem.design
     if spec is None:
         raise ValueError(f"{problem.source}: no [design] section to solve")
+    if spec.multistart > 0 and start is None:
+        return _multistart(problem, verbose, progress, workers)
+    return _solve_single(problem, verbose, progress, start)
 
+
+def _multistart(problem, verbose, progress, workers) -> DesignResult:
+    """The problem's own start here, the Latin-hypercube ones in ``workers``
+    processes, and the best re-solved here from its optimum."""
+    spec = problem.design
+    say = progress or (lambda message: None)
+    starts = latin_hypercube_starts(spec, spec.multistart, spec.multistart_seed)
+    say(f"multistart: the problem's start and {len(starts)} Latin-hypercube starts "
+        f"(seed {spec.multistart_seed}) on {workers} worker(s)")
+    tic = time.perf_counter()
+    own = _solve_single(problem, verbose, progress, None)
+    outcomes = [_outcome(None, own.summary, time.perf_counter() - tic)]
+    outcomes += run_starts(start_outcome, problem, starts, workers)
+    best = best_start(outcomes)
+    result = own
+    if best is not None and best > 0:
+        say(f"multistart: start {best} is best ({outcomes[best]['objective']:.6g}); "
+            "re-solving from its optimum")
+        result = _solve_single(problem, verbose, progress, outcomes[best]["variables"])
+    result.summary["multistart"] = {
+        "starts": outcomes, "best": best, "seed": spec.multistart_seed,
+        "method": "seeded Latin hypercube in the bounds (scipy.stats.qmc), start 0 the "
+                  "problem's own; the best verified and certified optimum re-solved from its "
+                  "values", "wall_time_s": time.perf_counter() - tic}
+    return result
+
+
+def start_outcome(problem, start: dict) -> dict:
+    """One multistart start solved (a top-level function: it runs in a worker process)."""
+    tic = time.perf_counter()
+    result = _solve_single(problem, False, None, start)
+    return _outcome(start, result.summary, time.perf_counter() - tic)
+
+
+def _outcome(start, summary, wall) -> dict:
+    obj = summary["objective"]
+    value = obj["value_sim"] if obj.get("value_sim") is not None else obj["value"]
+    return {"start": start, "objective": value if summary["status"] != "failed" else None,
+            "status": summary["status"], "verified": summary["verified"],
+            "certified": bool(summary.get("optimality", {}).get("certified")),
+            "variables": summary["variables"], "wall_time_s": wall}
+
+
+def _solve_single(problem, verbose, progress, given) -> DesignResult:
+    """One local solve from ``given`` (name -> value) or the problem's start."""
+    spec = problem.design
     leaves = numeric_leaves(problem_data(problem))
     start = {v.name: (v.initial if v.initial is not None else leaves[v.name]) for v in spec.variables}
+    if given is not None:
+        start = dict(given)
     scenarios = scenario_mod.expand(problem)
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
     say = progress or (lambda message: None)
@@ -198,7 +263,9 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
                                     estimate_error=False)
                   for values in scenarios]
     start_report = {"method": "the problem's own values, simulated"}
-    if spec.start == "convex":  # a better start by convex subproblems on the simulator
+    if given is not None:
+        start_report = {"method": "a given start (multistart), simulated", "values": start}
+    elif spec.start == "convex":  # a better start by convex subproblems on the simulator
 
         say("improving the start by convex subproblems (cvxpy)")
         improved = convex_start(problem, scenarios, start)

@@ -74,6 +74,10 @@ class Design(StrictModel):
                        "max_min_clearance"]
     objective_scenario: Literal["worst", "nominal"] = "worst"
     start: Literal["convex", "simulation"] = "convex"  # designer.design.convex_start
+    # local solves from this many seeded Latin-hypercube starts besides the
+    # problem's own (designer.design.multistart); 0: the problem's start only
+    multistart: Annotated[int, Field(strict=True, ge=0)] = 0
+    multistart_seed: Annotated[int, Field(strict=True, ge=0)] = 0
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
     margin: Annotated[Real, Field(ge=0)] | None = None
     variables: list[DesignVariable] = Field(min_length=1)
