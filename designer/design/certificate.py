@@ -242,15 +242,16 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
 def polish(problem, scenarios: list[dict], values: dict, rounds: int = 20) -> tuple[dict, list]:
     """Repeat :func:`certify` from the best design it finds until it
     certifies one (at most ``rounds`` times): a sequential quadratic
-    descent on the simulator alone, no transcription. Returns the last
-    design and every round's :class:`Certificate`."""
+    descent on the simulator alone, no transcription. Returns the design
+    the last certificate checked (certified, unless the rounds ran out)
+    and every round's :class:`Certificate`."""
     out = []
     for _ in range(rounds):
         cert = certify(problem, scenarios, values)
         out.append(cert)
-        values = cert.values
         if cert.certified:
-            break
+            break  # the design checked, not a step of it that was not checked in turn
+        values = cert.values
     return values, out
 
 

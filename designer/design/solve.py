@@ -326,6 +326,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         empty = (np.zeros(0), np.zeros(0))  # no collocation points of this design to show
         sol = replace(converged, variables=values, objective=certificate.objective,
                       status="optimal", moment_history=[empty for _ in scenarios],
+                      condition_multipliers={},  # the NLP's belong to its own optimum
                       clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
         verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
         verified = all(_kept(r, spec, margin) for r in verification) and \
