@@ -52,7 +52,6 @@ PROXIMAL = 1e-4
 CORRECTIONS = 3
 CORRECTION_AIM = 1e-6
 """m or relative: where a correction aims, inside the conditions it restores."""
-DEBUG = False
 METHOD = ("first-order check on the forward simulator: central differences of the "
           "objective pieces and near-active conditions, descent QP in the bounds (cvxpy) "
           "at trust radii 0.1, 0.02, 0.004, 0.001 with steps along it, and a compass poll "
@@ -146,8 +145,6 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
         better. True when it beats the threshold."""
         e = run(z)
         for _ in range(CORRECTIONS):
-            if DEBUG:
-                print("trial", z, e.objective, e.conditions.min(), np.argmin(e.conditions))
             if not len(e.conditions) or e.conditions.min() >= 0.0 or e.objective >= best["J"]:
                 break
             z = _correction(z, e.conditions, rows, A, lower, upper)
@@ -199,11 +196,9 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
                 cp.Problem(cp.Minimize(t + PROXIMAL * cp.sum_squares(d)), cons).solve()
             except cp.error.SolverError:
                 continue
-        if d.value is None:
+        if d.value is None or t.value is None:
             continue
-        gain = J0 / J_ref - float(t.value)
-        if DEBUG:
-            print("radius", radius, "gain", gain, "d", d.value, "near", len(near), "rows", rows)
+        gain = J0 / J_ref - float(np.asarray(t.value))
         if n_r == 0:
             predicted = max(gain, 0.0)
         if gain <= 0.1 * IMPROVEMENT:

@@ -86,7 +86,12 @@ class Evaluator:
         """Every scenario of the design ``values`` (variable name -> value) simulated."""
         model = self.compiled.model
         paths = expand_linked(self.spec.variables, values)
-        objective, rows, clearance_rows, labels, pieces, trajs = [], [], [], [], {}, []
+        objective: list[float] = []
+        rows: list[float] = []
+        clearance_rows: list[int] = []
+        labels: list[tuple] = []
+        pieces: dict = {}
+        trajs: list = []
         for s, sc in enumerate(self.scenarios):
             p = model.parameter_vector({**paths, **sc})
             traj = integrate(self.compiled, p)
