@@ -17,14 +17,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import tomlkit
 
+from designer.design.certificate import certify, polish
 from designer.design.convex_start import convex_start
+from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
+from designer.design.phases import phases_of
+from designer.design.report import conditions_report
 from designer.problem import scenarios as scenario_mod
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
@@ -37,6 +42,10 @@ VERIFY_TOL = 1e-3
 BACKOFF_TRIES = 3
 EXCURSION_TOL_DEG = 0.05
 """deg: an excursion shortfall below this is closed by a back-off too."""
+MAX_ROUNDS = 4
+"""Most continuations from a better design the certificate found."""
+MAX_REPHASES = 4
+"""Most re-phasings (a transcription rebuilt from the optimum's simulation)."""
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -123,6 +132,18 @@ def simulated_objective(spec, verification) -> float | None:
 
     return max(moment_rms(r.trajectory_solution, r.disturbance_times) for r in use)
 
+def simulated_or_exact(spec, sol, verification) -> float:
+    """The objective as the simulator measures it: the re-simulated moment,
+    or the NLP's exact value for the others (parameters only)."""
+    sim = simulated_objective(spec, verification)
+    return sol.objective if sim is None else sim
+
+
+def _kept(result, spec, margin) -> bool:
+    """Whether a re-simulation keeps every margin of the design's criteria."""
+    return min(_min_clearances(result)[c] for c in spec.criteria) >= margin
+
+
 def _excursion_shortfall(verification, spec) -> float:
     """deg by which the re-simulations' least permissible core excursion
     falls short of ``min_excursion_deg`` (0 when kept or not asked for)."""
@@ -145,8 +166,15 @@ def _min_clearances(result) -> dict:
             out[name] = min(out.get(name, np.inf), value)
     return out
 
-def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
+def solve(problem, *, verbose: bool = False, progress=None, workers: int = 1,
+          start: dict | None = None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
+
+    With ``[design] multistart = N`` also from N seeded Latin-hypercube
+    starts (:mod:`designer.design.multistart`), solved in ``workers``
+    processes; the best verified and certified optimum is kept and
+    re-solved here from its values, so the result does not depend on
+    ``workers``; ``summary["multistart"]`` lists every start.
 
     Parameters
     ----------
@@ -157,6 +185,11 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     progress : callable, optional
         ``progress(message)`` at each stage (start, NLP build and solve,
         verification), for a long solve's progress display.
+    workers : int
+        Processes for the multistart's starts (1: in this process).
+    start : dict, optional
+        Variable name -> starting value, instead of the problem's (no
+        convex start, no multistart).
 
     Returns
     -------
@@ -168,76 +201,295 @@ def solve(problem, *, verbose: bool = False, progress=None) -> DesignResult:
     spec = problem.design
     if spec is None:
         raise ValueError(f"{problem.source}: no [design] section to solve")
+    if spec.multistart > 0 and start is None:
+        return _multistart(problem, verbose, progress, workers)
+    return _solve_single(problem, verbose, progress, start)
 
+
+def _multistart(problem, verbose, progress, workers) -> DesignResult:
+    """The problem's own start here, the Latin-hypercube ones in ``workers``
+    processes, and the best re-solved here from its optimum."""
+    spec = problem.design
+    say = progress or (lambda message: None)
+    starts = latin_hypercube_starts(spec, spec.multistart, spec.multistart_seed)
+    say(f"multistart: the problem's start and {len(starts)} Latin-hypercube starts "
+        f"(seed {spec.multistart_seed}) on {workers} worker(s)")
+    tic = time.perf_counter()
+    own = _solve_single(problem, verbose, progress, None)
+    outcomes = [_outcome(None, own.summary, time.perf_counter() - tic)]
+    outcomes += run_starts(start_outcome, problem, starts, workers)
+    best = best_start(outcomes)
+    result = own
+    if best is not None and best > 0:
+        say(f"multistart: start {best} is best ({outcomes[best]['objective']:.6g}); "
+            "re-solving from its optimum")
+        result = _solve_single(problem, verbose, progress, outcomes[best]["variables"])
+    result.summary["multistart"] = {
+        "starts": outcomes, "best": best, "seed": spec.multistart_seed,
+        "method": "seeded Latin hypercube in the bounds (scipy.stats.qmc), start 0 the "
+                  "problem's own; the best verified and certified optimum re-solved from its "
+                  "values", "wall_time_s": time.perf_counter() - tic}
+    return result
+
+
+def start_outcome(problem, start: dict) -> dict:
+    """One multistart start solved (a top-level function: it runs in a worker process)."""
+    tic = time.perf_counter()
+    result = _solve_single(problem, False, None, start)
+    return _outcome(start, result.summary, time.perf_counter() - tic)
+
+
+def _outcome(start, summary, wall) -> dict:
+    obj = summary["objective"]
+    value = obj["value_sim"] if obj.get("value_sim") is not None else obj["value"]
+    return {"start": start, "objective": value if summary["status"] != "failed" else None,
+            "status": summary["status"], "verified": summary["verified"],
+            "certified": bool(summary.get("optimality", {}).get("certified")),
+            "variables": summary["variables"], "wall_time_s": wall}
+
+
+def _solve_single(problem, verbose, progress, given) -> DesignResult:
+    """One local solve from ``given`` (name -> value) or the problem's start."""
+    spec = problem.design
     leaves = numeric_leaves(problem_data(problem))
     start = {v.name: (v.initial if v.initial is not None else leaves[v.name]) for v in spec.variables}
+    if given is not None:
+        start = dict(given)
     scenarios = scenario_mod.expand(problem)
     margin = spec.margin if spec.margin is not None else problem.clearance.margin
-    intervals = spec.transcription.intervals
     say = progress or (lambda message: None)
     say(f"simulating the starting design in {len(scenarios)} scenario(s)")
     start_sims = [simulate(problem, values={**expand_linked(spec.variables, start), **values},
                                     estimate_error=False)
                   for values in scenarios]
     start_report = {"method": "the problem's own values, simulated"}
-    if spec.start == "convex":  # a better start by convex subproblems on the simulator
+    if given is not None:
+        start_report = {"method": "a given start (multistart), simulated", "values": start}
+    elif spec.start == "convex":  # a better start by convex subproblems on the simulator
 
         say("improving the start by convex subproblems (cvxpy)")
         improved = convex_start(problem, scenarios, start)
         start, start_report = improved.values, improved.report
-    history = []
+    history: list = []
+    mesh = _Mesh(spec.transcription.intervals)
     warm = None
-    backoff = excursion_backoff = 0.0
-    refinements = backoffs = 0
-    nlp = None
+    certificate = None
+    better = None  # a feasible design the certificate found better than the NLP's
+    converged = None  # the last NLP solution that converged
+    rounds = 0
     while True:
-        if nlp is None:  # a new mesh: transcribe; a back-off only re-solves
-            say(f"building the NLP on {intervals} intervals and solving it (IPOPT)")
-            nlp = DesignNLP(problem, scenarios, start, intervals, verbose=verbose)
-        elif backoff or excursion_backoff:
-            say(f"re-solving with the margin backed off by {backoff * 1e6:.1f} um"
-                + (f" and the excursion by {excursion_backoff:.2g} deg" if excursion_backoff else ""))
-        sol = nlp.solve(warm=warm, backoff=backoff, excursion_backoff=excursion_backoff)
+        mesh.start = start
+        sol, verification, verified = _solve_verified(problem, scenarios, warm, mesh,
+                                                      history, margin, say, verbose)
+        if sol.status == "optimal":
+            converged = sol
+        if not verified:
+            break
+        if better is not None and (simulated_or_exact(spec, sol, verification)
+                                   > better.best_objective):
+            break  # the re-solve did not reach the simulator's better design: polish that
+        better = None
+        say("certifying the optimum on the simulator (first-order check)")
+        certificate = certify(problem, scenarios, sol.variables)
+        history[-1]["certificate"] = {k: certificate.report()[k] for k in
+                                      ("certified", "best_improvement_found", "evaluations")}
+        say(f"certificate: {'certified' if certificate.certified else 'improvable'}, best "
+            f"improvement found {certificate.best_improvement_found:.3%} in "
+            f"{certificate.evaluations} simulations, {certificate.wall_time_s:.1f} s")
+        if certificate.certified:
+            break
+        if rounds >= MAX_ROUNDS or mesh.rephase_failed:
+            better = certificate  # polished on the simulator below
+            break
+        # the simulator found a better design: continue from it (re-phased if it must be)
+        rounds += 1
+        better = certificate
+        start = certificate.values
+        if _sequence_changed(mesh.nlp, _simulate_design(problem, scenarios, start)):
+            say("the better design separates in another sequence: re-phasing")
+            warm = None
+            mesh.rebuild()
+        else:
+            warm = certificate.values
+    source, polished = "nlp", None
+    if better is not None and converged is not None:
+        # the NLP could not reach (or failed from) the feasible design the
+        # simulator found better: polish that one on the simulator alone
+        say("polishing the simulator's better design by certificates (the NLP did not reach it)")
+        values, passes = polish(problem, scenarios, better.values)
+        certificate = passes[-1]
+        polished = {"start_objective": better.best_objective, "objective": certificate.objective,
+                    "rounds": len(passes),
+                    "improvements": [c.best_improvement_found for c in passes],
+                    "evaluations": sum(c.evaluations for c in passes),
+                    "wall_time_s": sum(c.wall_time_s for c in passes)}
+        empty = (np.zeros(0), np.zeros(0))  # no collocation points of this design to show
+        sol = replace(converged, variables=values, objective=certificate.objective,
+                      status="optimal", moment_history=[empty for _ in scenarios],
+                      condition_multipliers={},  # the NLP's belong to its own optimum
+                      clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
+        verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
+        verified = all(_kept(r, spec, margin) for r in verification) and \
+            _excursion_shortfall(verification, spec) == 0.0
+        source = "polish"
+    certified = bool(verified and certificate is not None and certificate.certified)
+    summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
+    summary["solution_source"] = (
+        "nlp" if source == "nlp" else
+        "simulator polish of a design better than the NLP's optimum (the NLP fields: "
+        "min_clearance_nlp, multipliers, solver, are those of the last converged NLP)")
+    if polished is not None:
+        summary["polish"] = polished
+    if sol.status == "optimal" and verified and not certified:
+        summary["status"] = "uncertified"  # optimal for the NLP only: not claimed
+    summary["objective"]["value_sim"] = simulated_objective(spec, verification)
+    summary["optimality"] = (certificate.report() if certificate is not None and verified else
+                             {"certified": False, "method": "not checked: the design is not "
+                              "verified", "best_improvement_found": None, "evaluations": 0})
+    summary["start"] = start_report
+    if verification:
+        summary["conditions"] = conditions_report(problem, scenarios, sol.variables,
+                                                  sol.condition_multipliers)
+    text = design_toml(problem, expand_linked(spec.variables, sol.variables))
+    return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
+                        scenarios, summary, text, history)
+
+
+class _Mesh:
+    """The NLP of the current mesh: its intervals and, once built, the
+    transcription (rebuilt when the mesh or the phases change)."""
+
+    def __init__(self, intervals: int):
+        self.intervals = intervals
+        self.start: dict = {}  # the design whose simulation gives the phases
+        self.rephases = 0
+        self.tried: set = set()  # mode sequences transcribed so far
+        self.rephase_failed = False  # a re-phased transcription did not converge
+        self.nlp = None
+        self.refinements = 0
+        self.backoff = 0.0
+        self.excursion_backoff = 0.0
+        self.backoffs = 0
+
+    def rebuild(self) -> None:
+        """Transcribe again at the next solve (new phases or a finer mesh)."""
+        self.nlp = None
+        self.backoff = self.excursion_backoff = 0.0
+        self.backoffs = 0
+
+
+def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbose):
+    """Solve the NLP of ``mesh`` and re-verify it: re-phase when the
+    optimum separates in another sequence than the NLP's phases, back off
+    or refine the mesh until the re-simulation keeps every margin (module
+    docstring). Appends each solve to ``history``; returns (solution,
+    verification, verified)."""
+    spec = problem.design
+    previous = None  # the verified solve before a re-phasing, kept should the new one fail
+    while True:
+        if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
+            say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
+            mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose)
+        elif mesh.backoff or mesh.excursion_backoff:
+            say(f"re-solving with the margin backed off by {mesh.backoff * 1e6:.1f} um"
+                + (f" and the excursion by {mesh.excursion_backoff:.2g} deg"
+                   if mesh.excursion_backoff else ""))
+        else:
+            say("re-solving from the simulator's better design")
+        sol = mesh.nlp.solve(warm=warm, backoff=mesh.backoff,
+                             excursion_backoff=mesh.excursion_backoff)
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
         if sol.status != "failed":
             say("verifying the optimum by simulation")
-        data = editable_data(problem)
-        for path, value in expand_linked(spec.variables, sol.variables).items():
-            data = set_path(data, path, value)
-        optimum = problem_from_dict(data, source=problem.source)
-        verification = _verify(optimum, scenarios, spec.criteria) if sol.status != "failed" else []
+        verification = (_verify(spec_optimum(problem, sol), scenarios, spec.criteria)
+                        if sol.status != "failed" else [])
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
         excursion_short = _excursion_shortfall(verification, spec)
         verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
-        objective_sim = simulated_objective(spec, verification)
-        history.append({"intervals": intervals, "status": sol.status, "iterations": sol.iterations,
-                        "wall_time_s": sol.wall_time_s,
-                        "objective": sol.objective, "objective_sim": objective_sim,
+        history.append({"intervals": mesh.intervals, "status": sol.status,
+                        "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
+                        "objective": sol.objective,
+                        "objective_sim": simulated_objective(spec, verification),
                         "worst_clearance_sim": worst,
-                        "margin_backoff": backoff, "excursion_backoff_deg": excursion_backoff})
-        if verified or sol.status != "optimal":
-            break
+                        "margin_backoff": mesh.backoff,
+                        "excursion_backoff_deg": mesh.excursion_backoff})
+        if sol.status != "optimal":
+            if previous is not None:  # the re-phased NLP failed: keep the verified optimum
+                say("the re-phased NLP failed; keeping the verified optimum before it")
+                history[-1]["kept_previous"] = True
+                mesh.rephase_failed = True
+                return previous
+            return sol, verification, verified
+        trajs = [r.trajectory_solution for r in verification]
+        changed = _sequence_changed(mesh.nlp, trajs)
+        history[-1]["event_sequence_agrees"] = not changed
+        mesh.tried.add(_sequence(mesh.nlp))
+        if changed and _sequence_of(trajs) in mesh.tried:
+            # back to a sequence already solved: the optimum sits where the two
+            # meet (a phase of zero length); the certificate judges it
+            history[-1]["rephase"] = "cycle: the optimum's sequence was solved before"
+            changed = False
+        if changed and mesh.rephases < MAX_REPHASES:
+            # phases (and their intervals) from the optimum's own simulation
+            say("the optimum's event sequence differs from the NLP's phases: re-phasing")
+            if verified:
+                previous = (sol, verification, verified)
+            mesh.start, warm = sol.variables, None
+            mesh.rephases += 1
+            mesh.rebuild()
+            continue
+        if verified:
+            return sol, verification, verified
         warm = sol.variables
         small = worst >= margin - VERIFY_TOL and excursion_short <= EXCURSION_TOL_DEG
-        if small and backoffs < BACKOFF_TRIES:  # dips between collocation points
+        if small and mesh.backoffs < BACKOFF_TRIES:  # dips between collocation points
             if worst < margin:
-                backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
+                mesh.backoff += BACKOFF_FACTOR * (margin - worst) + 1e-6
             if excursion_short > 0:
-                excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
-            backoffs += 1
-        elif refinements < spec.transcription.max_refinements:
-            intervals *= 2
-            refinements += 1
-            nlp = None
+                mesh.excursion_backoff += BACKOFF_FACTOR * excursion_short + 1e-6
+            mesh.backoffs += 1
+        elif mesh.refinements < spec.transcription.max_refinements:
+            # a finer mesh, its intervals shared by the optimum's simulation
+            # (the start's phase durations can be far from the optimum's)
+            mesh.intervals *= 2
+            mesh.refinements += 1
+            mesh.start, warm = sol.variables, None
+            mesh.rebuild()
         else:
-            break
-    summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
-    summary["objective"]["value_sim"] = simulated_objective(spec, verification)
-    summary["start"] = start_report
-    text = design_toml(problem, expand_linked(spec.variables, sol.variables))
-    return DesignResult(problem, optimum, sol, verification, start_sims, scenarios, summary,
-                        text, history)
+            return sol, verification, verified
+
+
+def spec_optimum(problem, sol):
+    """The problem with the NLP's design values filled in."""
+    data = editable_data(problem)
+    for path, value in expand_linked(problem.design.variables, sol.variables).items():
+        data = set_path(data, path, value)
+    return problem_from_dict(data, source=problem.source)
+
+
+def _simulate_design(problem, scenarios, values: dict) -> list:
+    """Trajectories of the design ``values`` (name -> value), one per scenario."""
+    paths = expand_linked(problem.design.variables, values)
+    return [simulate(problem, values={**paths, **sc}, estimate_error=False).trajectory_solution
+            for sc in scenarios]
+
+
+def _sequence(nlp) -> tuple:
+    """The NLP's phases as mode sequences, one per scenario."""
+    return tuple(tuple(tuple(ph.mode) for ph in grid.phases) for grid in nlp.grids)
+
+
+def _sequence_of(trajectories) -> tuple:
+    """The simulated mode sequences, one per scenario."""
+    return tuple(tuple(tuple(ph.mode) for ph in phases_of(t)) for t in trajectories)
+
+
+def _sequence_changed(nlp, trajectories) -> bool:
+    """Whether any scenario separates in another sequence of modes than the
+    phases the NLP was transcribed with (its starting simulation's)."""
+    return _sequence(nlp) != _sequence_of(trajectories)
+
 
 def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified, margin,
              history) -> dict:

@@ -240,10 +240,9 @@ def reliable_solve(problem, *, verbose: bool = False, progress=None,
             measured = float(special.ndtri(1.0 - max(a.estimate, 0.5 / a.samples)))
             beta = max(beta + (beta_aim - measured), 0.0)
     certified = best is not None
-    if certified:
+    certificate: Assessment | None = None
+    if best is not None:
         _, result, certificate = best
-    else:
-        certificate = None
     assert result is not None and robust is not None  # max_iterations >= 1: one solve at least
     robust_objective = robust.summary["objective"]["value"]
     summary = dict(result.summary)
