@@ -98,6 +98,10 @@ def _parser() -> argparse.ArgumentParser:
     sol.add_argument("--no-figures", action="store_true", help="skip the figures")
     sol.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
     sol.add_argument("--no-progress", action="store_true", help="no stage messages on stderr")
+    sol.add_argument("--multistart", type=_count(0, 64), default=None, metavar="N",
+                     help="also N seeded Latin-hypercube starts in the bounds (overrides [design] multistart)")
+    sol.add_argument("--workers", type=_count(1, 64), default=1, metavar="K",
+                     help="processes for the multistart's solves (the result does not depend on K)")
 
     env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
                                           "verified tolerance box and ellipse)")
@@ -117,7 +121,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="output folder (default results/comparison/)")
     cmp_.add_argument("--json", action="store_true", help="print comparison.json to standard output")
     cmp_.add_argument("--no-figures", action="store_true", help="skip the figures")
-    cmp_.add_argument("--samples", type=int, default=None, metavar="N",
+    cmp_.add_argument("--samples", type=_count(1, limits.SAMPLES.value), default=None, metavar="N",
                       help="also P(contact) of each design with [dispersions], by N Monte Carlo samples")
 
     mc = sub.add_parser("montecarlo", help="Monte Carlo dispersions ([dispersions] section)")
@@ -141,7 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--method", choices=("plain", "form", "importance", "subset"), default="plain",
                     help="plain sampling (default), or a rare-event estimator (OpenTURNS) writing "
                          "rare_event.json (docs/reliability.md)")
-    mc.add_argument("--sobol", type=int, default=None, metavar="N",
+    mc.add_argument("--sobol", type=_count(16, 2 ** 16), default=None, metavar="N",
                     help="also Sobol indices of the clearance and of contact from N (Q + 2) "
                          "separations (SALib; N a power of 2)")
 
@@ -208,6 +212,10 @@ def _print_design(summary: dict, out: Path) -> None:
         lo, hi = summary["bounds"][path]
         side = summary["sensitivity"]["bounds"][path]["active"]
         print(f"  {path:<40} {value:>12.6g}   [{lo:g}, {hi:g}]" + (f"  at {side} bound" if side else ""))
+    from designer.design.report import lines  # the certificate and what binds
+
+    for line in lines(summary):
+        print(line)
     print(f"  margin {summary['margin']:g} m; d(objective)/d(margin) = "
           f"{summary['sensitivity']['objective_per_margin']:.4g}")
     for sc in summary["scenarios"]:
@@ -255,6 +263,14 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
         sys.stdout.write(to_json(document))
     else:
         printer(document, out)
+
+
+def _with_multistart(problem, n: int):
+    """The problem with ``[design] multistart = n`` (validated like the file)."""
+    from designer.problem.load import problem_from_dict
+    from designer.problem.paths import editable_data, set_path
+
+    return problem_from_dict(set_path(editable_data(problem), "design.multistart", n), source=problem.source)
 
 
 def _solve_reliable(problem, args, out: Path) -> int:
@@ -394,7 +410,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "solve":
             if problem.design is not None and problem.design.reliability is not None:
                 return _solve_reliable(problem, args, out)
-            result = designer.solve(problem, verbose=args.verbose,
+            if args.multistart is not None:
+                problem = _with_multistart(problem, args.multistart)
+            result = designer.solve(problem, verbose=args.verbose, workers=args.workers,
                                     progress=None if args.no_progress else _stage_printer())
             _save_and_report(result, result.summary, args, out, _print_design)
             if result.summary["status"] != "optimal" or not result.summary["verified"]:
