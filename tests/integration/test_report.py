@@ -102,6 +102,8 @@ def results(tmp_path_factory) -> Path:
     for command, name in (("simulate", "config-a-example1-case1"), ("simulate", "config-a-example1-case2"),
                           ("solve", "config-a-thruster-design"), ("envelope", "config-a-example2")):
         extra = ["--no-progress"] if command != "simulate" else []
+        if name == "config-a-example1-case2":
+            extra = ["--animate"]  # a GIF among the figures: embedded too
         assert main([command, str(PROBLEMS / f"{name}.toml"), "--out", str(root / name), *extra]) in (0, 1)
     assert main(["compare", str(PROBLEMS / "config-a-example1-case2.toml"),
                  str(PROBLEMS / "config-a-thruster-design.toml"), "--out", str(root / "comparison")]) == 0
