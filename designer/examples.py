@@ -43,7 +43,8 @@ BUNDLED: list[tuple[str, list[str]]] = [
     *[(f"config-a-example1-case{c}", _run("simulate", f"config-a-example1-case{c}",
                                           out=f"config-a-example1-case{c}")) for c in (1, 2, 3)],
     *[(name, _run("simulate", name, out=name))
-      for name in ("config-a-black-box", "config-a-springs", "six-strapons-fig4")],
+      for name in ("config-a-black-box", "config-a-springs")],
+    ("six-strapons-fig4", _run("simulate", "six-strapons-fig4", out="six-strapons-fig4", extra=("--animate",))),
     *[(name, _run("envelope", name, out=name, extra=("--no-progress",)))
       for name in ("config-a-example2", "config-a-springs-envelope")],
     ("comparison-example1", _run("compare", "config-a-example1-case1", "config-a-example1-case2",
