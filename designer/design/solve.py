@@ -33,6 +33,7 @@ from designer.design.report import conditions_report
 from designer.problem import scenarios as scenario_mod
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
+from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.metrics import moment_rms
 from designer.simulation.run import simulate
@@ -166,7 +167,7 @@ def _min_clearances(result) -> dict:
             out[name] = min(out.get(name, np.inf), value)
     return out
 
-def solve(problem, *, verbose: bool = False, progress=None, workers: int = 1,
+def solve(problem: Problem, *, verbose: bool = False, progress=None, workers: int = 1,
           start: dict | None = None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
 

@@ -14,6 +14,7 @@ from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
 from designer.model.rotations import rot_x
 from designer.problem.load import with_values
+from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
@@ -124,7 +125,7 @@ class SimulationResult:
         return written
 
 
-def simulate(problem, *, rtol: float = RTOL, estimate_error: bool = True,
+def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = True,
              values: dict | None = None) -> SimulationResult:
     """Simulate a separation and evaluate its clearances.
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from designer.model.metrics import moment_magnitude
 from designer.problem import scenarios as scenario_section
+from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
 from designer.simulation.run import simulate
@@ -127,7 +128,7 @@ class ComparisonResult:
 # computing
 
 
-def compare(problems: list, *, samples: int | None = None) -> ComparisonResult:
+def compare(problems: list[Problem], *, samples: int | None = None) -> ComparisonResult:
     """Simulate designs in their scenarios and put them side by side.
 
     Parameters

@@ -40,6 +40,7 @@ from designer.problem import scenarios as scenario_module
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
+from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.trajectory import compiled_model, integrate, schedule
 from designer.studies import memory, region
@@ -116,7 +117,7 @@ class EnvelopeResult:
             self.checkpoint.remove()
         return written
 
-def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | None = None,
+def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress: bool | None = None,
              threads: int = 2) -> EnvelopeResult:
     """Compute a problem's specification envelope (module notes).
 
@@ -154,7 +155,7 @@ def envelope(problem, *, checkpoint: str | Path | None = None, progress: bool | 
     scenarios = scenario_module.expand(problem)
 
     leaves = numeric_leaves(problem_data(problem))
-    axes = [{"path": ax.path, "label": ax.label or ax.path,
+    axes: list[dict] = [{"path": ax.path, "label": ax.label or ax.path,
              "values": np.linspace(ax.range[0], ax.range[1], ax.points),
              "linked": {p: leaves[p] - leaves[ax.path] for p in ax.linked}} for ax in env.axes]
     a, b = axes[0]["values"], axes[1]["values"]

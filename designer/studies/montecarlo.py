@@ -50,6 +50,7 @@ from designer.model.symmetry import breaks_symmetry
 from designer.problem import limits
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
+from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.run import simulate
 from designer.studies import memory
@@ -136,7 +137,7 @@ class MonteCarloResult:
             lines.append(",".join(f % v for f, v in zip(fmt, row)))
         return "\n".join(lines) + "\n"
 
-def montecarlo(problem, *, samples: int | None = None, seed: int | None = None,
+def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None = None,
                workers: int | None = None, scheduler: str | None = None, threads: int = 2,
                checkpoint: str | Path | None = None, progress=None, block: int = BLOCK,
                worst: int = WORST_CASES, step: float | None = None) -> MonteCarloResult:

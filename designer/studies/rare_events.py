@@ -35,6 +35,7 @@ import numpy as np
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import ProblemError
 from designer.problem import dispersions
+from designer.problem.schema import Problem
 from designer.studies.montecarlo import STEP_SAMPLES
 
 METHODS = ("form", "importance", "subset")
@@ -201,7 +202,7 @@ def clearance_limit_state(problem, *, step: float | None = None):
     return g, spec, evaluator
 
 
-def rare_event(problem, method: str, *, seed: int | None = None,
+def rare_event(problem: Problem, method: str, *, seed: int | None = None,
                max_evaluations: int = 200_000, target_cov: float = TARGET_COV) -> dict:
     """P(contact) of ``problem`` under its ``[dispersions]`` by ``method``:
     the ``rare_event.json`` document."""

@@ -41,6 +41,7 @@ from designer.design.solve import DesignResult, solve
 from designer.problem import dispersions, scenarios
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
+from designer.problem.schema import Problem
 from designer.studies.montecarlo import montecarlo
 
 AIM = 0.5
@@ -170,7 +171,7 @@ class ReliableDesign:
         return self.design.save(directory, figures=figures)
 
 
-def reliable_solve(problem, *, verbose: bool = False, progress=None,
+def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
                    workers: int | None = None) -> ReliableDesign:
     """Solve a design problem with ``[design.reliability]``.
 
@@ -191,12 +192,15 @@ def reliable_solve(problem, *, verbose: bool = False, progress=None,
         iteration), the certificate and the price of reliability.
     """
     say = progress or (lambda message: None)
-    req = problem.design.reliability
+    design = problem.design
+    if design is None or design.reliability is None:
+        raise ValueError("reliable_solve needs a problem with [design.reliability]")
+    req = design.reliability
     spec = problem.dispersion_spec()
     n = max(req.samples or spec.samples, zero_failure_samples(req.max_probability, req.confidence))
     n_loop = min(n, max(LOOP_SAMPLE_FACTOR * zero_failure_samples(req.max_probability, req.confidence),
                         MIN_LOOP_SAMPLES))
-    chosen = {path for v in problem.design.variables for path in v.paths}
+    chosen = {path for v in design.variables for path in v.paths}
     beta = float(special.ndtri(1.0 - req.max_probability))
     beta_aim = float(special.ndtri(1.0 - AIM * req.max_probability))
     start = time.perf_counter()

@@ -20,13 +20,14 @@ from scipy import special
 
 from designer.batch.evaluator import BatchEvaluator
 from designer.problem import dispersions
+from designer.problem.schema import Problem
 from designer.studies.montecarlo import STEP_SAMPLES
 
 BLOCK = 4096
 """Points per batch call."""
 
 
-def sobol_indices(problem, base_samples: int = 1024, *, seed: int = 0) -> dict:
+def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) -> dict:
     """First-order and total Sobol indices of the least clearance [m] and of
     contact (least clearance below ``clearance.margin``).
 
