@@ -19,6 +19,7 @@ RESULTS = ROOT / "results"
 
 
 def _doc(name: str) -> str:
+    """A document of the repository (``README.md``, ``docs/design.md``)."""
     return (ROOT / name).read_text(encoding="utf-8")
 
 
@@ -72,3 +73,64 @@ def test_readme_design_objective(name):
     objective = doc["objective"]
     claim = f"objective {objective['name']} ({objective['scenario']} scenario) = {objective['value']:.5g}"
     assert claim in _doc("README.md")
+
+
+def test_readme_design_table():
+    """Each bundled design's objective (as the README's table rounds it),
+    its certificate's best improvement and simulation count."""
+    readme = _doc("README.md")
+    for name, fmt in (("config-a-thruster-design", "{:,.0f} N s"), ("config-a-spring-design", "{:.2f} N m"),
+                      ("six-strapon-spring-design", "{:.2f} N m")):
+        doc = _json(f"{name}/design.json")
+        value = doc["objective"]["value_sim"] if doc["objective"].get("value_sim") else doc["objective"]["value"]
+        assert fmt.format(value) in readme, (name, fmt.format(value))
+        opt = doc["optimality"]
+        assert opt["certified"] is True and doc["status"] == "optimal"
+        claim = f"{100 * opt['best_improvement_found']:.3f} % in {opt['evaluations']} simulations"
+        assert claim.replace("0.000 %", "0.000 %") in readme or \
+            f"{100 * opt['best_improvement_found']:.2g} %" in readme, (name, claim)
+
+
+def test_readme_reliability_numbers():
+    """The reliability design's impulse, price and certificate."""
+    rel = _json("config-a-thruster-reliability/design.json")["reliability"]
+    cert, price = rel["certificate"], rel["price"]
+    readme = _doc("README.md")
+    assert rel["certified"] and cert["upper_bound"] <= rel["max_probability"]
+    assert f"{price['objective']:,.0f} N s (+{price['increase']:,.0f} N s, {price['relative']:+.1%})".replace(
+        "%", " %") in readme
+    assert f"{cert['failures']} contacts in {cert['samples']:,} fresh samples: P ≤ {cert['upper_bound']:.1e}" \
+        .replace("e-04", "e-4") in readme
+    rare = _json("config-a-thruster-rare/rare_event.json")
+    assert f"P(contact) = {rare['probability']:.1e} (CoV {rare['cov']:.2f}) in {rare['separations']:,} separations" \
+        .replace("e-08", "e-8") in readme
+    spring = _json("config-a-spring-reliability/design.json")["reliability"]
+    assert spring["certified"] and spring["price"]["increase"] == 0.0  # "the price of reliability is 0 N m"
+
+
+def test_montecarlo_doc_quotes_the_bundled_run():
+    doc = _json("config-a-thruster-montecarlo/montecarlo.json")
+    lo, hi = doc["ci95"]
+    quoted = (f"P(contact) = {doc['p_collision']:.4f} ({doc['collisions']} of "
+              f"{doc['samples']:,}),\n95 % interval [{lo:.4f}, {hi:.4f}]")
+    assert quoted in _doc("docs/montecarlo.md")
+
+
+def test_compare_doc_quotes_the_margins_kept():
+    doc = _json("comparison-example1/comparison.json")
+    design = next(d for d in doc["designs"] if d["name"] == "config-a-thruster-design")
+    kept = {sc["label"]: sc["min_clearance"]["zone"]["value"] - design["margin"]
+            for sc in design["scenarios"]}
+    low, high = kept["thrust.magnitude = 0"], kept["thrust.magnitude = 35000"]
+    text = _doc("docs/compare.md")
+    assert f"keep it by {low * 1e6:.0f} µm (0 N) and {high * 1e6:.0f} µm (35 kN)" in text
+    for label in kept:
+        assert f"| `config-a-thruster-design` | {label} |" in text
+
+
+def test_reliability_doc_quotes_the_bundled_design():
+    rel = _json("config-a-thruster-reliability/design.json")["reliability"]
+    cert = rel["certificate"]
+    text = _doc("docs/reliability.md")
+    assert f"{rel['price']['objective']:,.0f} N s ({rel['price']['relative']:+.1%})".replace("%", " %") in text
+    assert f"by {cert['failures']} contacts in {cert['samples']:,} fresh samples" in text
