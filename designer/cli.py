@@ -323,12 +323,12 @@ def _report(args) -> int:
 
 def _rare_event(problem, args) -> int:
     """``designer montecarlo --method form|importance|subset``."""
-    from designer.results.files import atomic_write_text, to_json
+    from designer.results.files import save_document, to_json
     from designer.studies.rare_events import print_rare_event, rare_event
 
     out = _output_folder(args.out, Path("results") / problem.name)
     doc = rare_event(problem, args.method, seed=args.seed)
-    atomic_write_text(out / "rare_event.json", to_json(doc))
+    save_document(out, "rare_event.json", doc)
     if args.json:
         sys.stdout.write(to_json(doc))
     else:

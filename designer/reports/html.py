@@ -39,7 +39,7 @@ from pathlib import Path
 import jinja2
 import markupsafe
 
-from designer.results.files import atomic_write_text
+from designer.results.files import TIMING_FILE, atomic_write_text, merge_timings
 from designer.studies import compare
 from designer.version import __version__
 
@@ -270,6 +270,14 @@ def _read_json(path: Path) -> dict:
     doc = json.loads(_read_text(path))
     if not isinstance(doc, dict):
         raise TypeError(f"{path.name}: not a JSON object")
+    timing = path.parent / TIMING_FILE  # the run times, kept apart from the document
+    if _regular(timing):
+        try:
+            times = json.loads(_read_text(timing)).get(path.name)
+        except (ValueError, AttributeError):
+            times = None
+        if isinstance(times, dict):
+            doc = merge_timings(doc, times)
     return doc
 
 def _toml_description(folder: Path) -> str | None:

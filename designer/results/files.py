@@ -4,6 +4,7 @@ renamed, so a folder never holds a half-written result."""
 from __future__ import annotations
 
 import json
+import copy
 import math
 import os
 import tempfile
@@ -103,3 +104,73 @@ def trajectory_csv(times: np.ndarray, trajectory: np.ndarray, columns: list[str]
             vals = ",".join(f"{v:.12g}" for v in trajectory[k, b])
             lines.append(f"{times[k]:.12g},{b},{vals}")
     return "\n".join(lines) + "\n"
+
+
+TIMING_KEYS = frozenset({"wall_time_s", "timing_s", "time_s"})
+"""Keys of a result document that hold how long something took: written to
+``timing.json`` beside the document, not into it, so that a rerun of the same
+physics rewrites the document byte for byte (docs/conventions.md §5)."""
+
+TIMING_FILE = "timing.json"
+
+
+def split_timings(document: dict) -> tuple[dict, dict]:
+    """``document`` without its :data:`TIMING_KEYS` entries (at any depth,
+    in lists too), and those entries by dotted key path
+    (``solver.wall_time_s``, ``mesh_history.0.wall_time_s``)."""
+    timings: dict = {}
+
+    def strip(o, path: str):
+        if isinstance(o, dict):
+            out = {}
+            for k, v in o.items():
+                where = f"{path}.{k}" if path else str(k)
+                if k in TIMING_KEYS:
+                    timings[where] = v
+                else:
+                    out[k] = strip(v, where)
+            return out
+        if isinstance(o, list):
+            return [strip(v, f"{path}.{i}") for i, v in enumerate(o)]
+        return o
+
+    return strip(document, ""), timings
+
+
+def merge_timings(document: dict, timings: dict) -> dict:
+    """The inverse of :func:`split_timings`: ``document`` with the timing
+    entries put back at their key paths (those whose parent is missing are
+    skipped)."""
+
+    out = copy.deepcopy(document)
+    for path, value in timings.items():
+        *parents, last = path.split(".")
+        node = out
+        try:
+            for part in parents:
+                node = node[int(part)] if isinstance(node, list) else node[part]
+        except (KeyError, IndexError, ValueError, TypeError):
+            continue
+        if isinstance(node, dict):
+            node[last] = value
+    return out
+
+
+def save_document(directory: Path, name: str, document: dict, compact: bool = False) -> list[Path]:
+    """Write a result document ``name`` (e.g. ``design.json``) into
+    ``directory`` without its timings, and the timings under ``name`` in
+    ``timing.json`` (both atomically)."""
+    directory = Path(directory)
+    clean, timings = split_timings(document)
+    written = [atomic_write_text(directory / name, to_json(clean, compact=compact))]
+    if timings:
+        path = directory / TIMING_FILE
+        try:
+            previous = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
+        except (OSError, ValueError):
+            previous = {}
+        if not isinstance(previous, dict):
+            previous = {}
+        previous[name] = timings
+        written.append(atomic_write_text(path, to_json(previous)))
+    return written

@@ -41,7 +41,7 @@ from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, to_json
+from designer.results.files import save_document, to_json
 from designer.simulation.trajectory import compiled_model, integrate, schedule
 from designer.studies import memory, region
 from designer.studies.checkpoint import Checkpoint, fingerprint
@@ -108,7 +108,7 @@ class EnvelopeResult:
         """Write ``envelope.json`` and the figures into ``directory``."""
 
         directory = Path(directory)
-        written = [atomic_write_text(directory / "envelope.json", self.json())]
+        written = save_document(directory, "envelope.json", self.document, compact=True)
         if figures:
             from designer.plots.envelope import envelope_figures
 

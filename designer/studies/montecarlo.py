@@ -51,7 +51,7 @@ from designer.problem import limits
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, to_json
+from designer.results.files import atomic_write_text, save_document, to_json
 from designer.simulation.run import simulate
 from designer.studies import memory
 from designer.studies.checkpoint import Checkpoint, fingerprint
@@ -104,7 +104,7 @@ class MonteCarloResult:
         the figures into ``directory``."""
 
         directory = Path(directory)
-        written = [atomic_write_text(directory / "montecarlo.json", self.json()),
+        written = [*save_document(directory, "montecarlo.json", self.document),
                    atomic_write_text(directory / "samples.csv", self.samples_csv())]
         for name, text in self.worst_files.items():
             written.append(atomic_write_text(directory / "worst" / name, text))
