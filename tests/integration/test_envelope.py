@@ -14,6 +14,7 @@ import pytest
 import designer
 from designer.batch.evaluator import BatchEvaluator
 from designer.cli import main
+from designer.results.files import split_timings
 from designer.studies import region
 from tests.conftest import assert_figure, problem_dict
 
@@ -197,7 +198,7 @@ def test_cli_envelope_writes_outputs(toml_file, tmp_path, capsys):
     assert main(["envelope", path, "--out", str(out), "--no-progress", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["specification"]["verified"] is True
-    assert json.loads((out / "envelope.json").read_text()) == doc
+    assert json.loads((out / "envelope.json").read_text()) == split_timings(doc)[0]  # times apart
     for name in ("envelope.png", "envelope_fields.png", "envelope_regions.png", "envelope_verification.png"):
         assert_figure(out / name)
 
