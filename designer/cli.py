@@ -16,6 +16,9 @@ from pathlib import Path
 
 from designer.errors import ProblemError
 from designer.problem import limits
+from designer.problem.load import problem_from_dict
+from designer.problem.paths import editable_data, set_path
+from designer.results.files import save_document, to_json
 from designer.version import __version__
 
 
@@ -256,7 +259,6 @@ def _print_simulation(summary: dict, out: Path) -> None:
 
 def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
     """Write a result's files, then print its JSON (``--json``) or summary."""
-    from designer.results.files import to_json
 
     result.save(out, figures=not args.no_figures)
     if args.json:
@@ -267,8 +269,6 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
 
 def _with_multistart(problem, n: int):
     """The problem with ``[design] multistart = n`` (validated like the file)."""
-    from designer.problem.load import problem_from_dict
-    from designer.problem.paths import editable_data, set_path
 
     return problem_from_dict(set_path(editable_data(problem), "design.multistart", n), source=problem.source)
 
@@ -323,7 +323,6 @@ def _report(args) -> int:
 
 def _rare_event(problem, args) -> int:
     """``designer montecarlo --method form|importance|subset``."""
-    from designer.results.files import save_document, to_json
     from designer.studies.rare_events import print_rare_event, rare_event
 
     out = _output_folder(args.out, Path("results") / problem.name)
