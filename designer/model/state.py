@@ -27,11 +27,10 @@ QUATERNION = slice(6, 10)
 RATES = slice(10, 13)
 """Body rates [rad/s], within a strap-on block."""
 
-ROW_POSITION = slice(0, 3)
 ROW_ANGLES = slice(3, 6)
-ROW_VELOCITY = slice(6, 9)
 ROW_RATES = slice(9, 12)
-"""Columns of one body's output row (see the module docstring)."""
+"""Columns of one body's output row (see the module docstring): angles and
+body rates (position 0:3 and velocity 6:9 before them)."""
 
 
 def strapon_block(j: int) -> slice:

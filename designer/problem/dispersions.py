@@ -159,21 +159,23 @@ class Dispersions:
 
     def draw(self, seed: int, start: int, stop: int) -> dict[str, np.ndarray]:
         """Values of samples ``start .. stop-1``: path -> array (stop-start,)."""
-        index = np.arange(start, stop, dtype=np.uint64)
-        U = np.stack([uniform_stream(seed, q.path, index) for q in self.quantities])
-        Z = special.ndtri(U)
+        U = _uniforms(self, seed, np.arange(start, stop, dtype=np.uint64))
         if np.any(self.correlation != np.eye(len(self.quantities))):
-            Z = np.linalg.cholesky(self.correlation) @ Z
-            U = special.ndtr(Z)
-        return {q.path: q.from_score(Z[k], U[k]) for k, q in enumerate(self.quantities)}
+            return values_at(self, special.ndtri(U))
+        # uncorrelated: the uniforms themselves, not Φ(Φ⁻¹(U)) (no round trip)
+        return {q.path: q.from_score(special.ndtri(U[k]), U[k]) for k, q in enumerate(self.quantities)}
+
+
+def _uniforms(spec: Dispersions, seed: int, index: np.ndarray) -> np.ndarray:
+    """The uniform streams (Q, n) of samples ``index``, one per quantity."""
+    return np.stack([uniform_stream(seed, q.path, index) for q in spec.quantities])
 
 
 def scores(spec: Dispersions, seed: int, index: np.ndarray) -> np.ndarray:
     """Independent standard normal scores (Q, n) of samples ``index`` of
     the stream ``seed``: the coordinates of the samples in the standard
     normal space the dispersions are mapped from (before the correlation)."""
-    index = np.asarray(index, dtype=np.uint64)
-    return special.ndtri(np.stack([uniform_stream(seed, q.path, index) for q in spec.quantities]))
+    return special.ndtri(_uniforms(spec, seed, np.asarray(index, dtype=np.uint64)))
 
 
 def values_at(spec: Dispersions, u: np.ndarray) -> dict[str, np.ndarray]:

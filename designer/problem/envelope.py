@@ -29,10 +29,7 @@ from pydantic import Field, field_validator
 
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.suggest import not_a_key
-from designer.problem.types import Distance, Duration, Real, StrictModel
-
-SYMBOLIC_CRITERIA = ("zone", "tips", "projection")
-"""Criteria the batch evaluator can sweep (``distance`` is numeric)."""
+from designer.problem.types import SYMBOLIC_CRITERIA, Distance, Duration, Real, StrictModel
 
 
 class Axis(StrictModel):

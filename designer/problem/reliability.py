@@ -8,10 +8,7 @@ from typing import Annotated
 from pydantic import Field
 
 from designer.problem import limits
-from designer.problem.types import Criterion, NonNegative, Real, StrictModel, zone_only
-
-SAMPLED_CRITERIA = ("zone", "tips", "projection")
-"""Criteria the batch evaluator samples (``distance`` is numeric only)."""
+from designer.problem.types import SYMBOLIC_CRITERIA, Criterion, NonNegative, Real, StrictModel, zone_only
 
 
 class Reliability(StrictModel):
@@ -56,7 +53,7 @@ def check(problem, fail) -> None:
         fail("design.reliability", "a probabilistic requirement needs a [dispersions] section "
                                    "(the tolerances the probability is taken under)")
     for i, name in enumerate(design.reliability.criteria):
-        if name not in SAMPLED_CRITERIA:
+        if name not in SYMBOLIC_CRITERIA:
             fail(f"design.reliability.criteria[{i}]",
                  f"'{name}' cannot be sampled by the batch evaluator; use one of "
-                 f"{', '.join(SAMPLED_CRITERIA)}")
+                 f"{', '.join(SYMBOLIC_CRITERIA)}")

@@ -89,6 +89,11 @@ Criterion = Literal["zone", "tips", "projection", "distance"]
 """The collision criteria (docs/conventions.md §3)."""
 
 
+SYMBOLIC_CRITERIA = ("zone", "tips", "projection")
+"""The criteria with a symbolic form, which the batch evaluator samples
+(envelopes, Monte Carlo, reliability); ``distance`` is numeric only."""
+
+
 def zone_only() -> list[Criterion]:
     """The default criteria: the no-collision zone alone."""
     return ["zone"]

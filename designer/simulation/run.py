@@ -12,7 +12,9 @@ import numpy as np
 from designer.criteria import excursion, history, zone
 from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
+from designer.model.metrics import DISTURBANCE_FORCE, DISTURBANCE_MOMENT, moment_magnitude
 from designer.model.rotations import rot_x
+from designer.model.state import ROW_ANGLES, ROW_RATES, VELOCITY
 from designer.problem.load import with_values
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
@@ -238,8 +240,9 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
         entry["final"] = _final_state(traj, j)
         strapons.append(entry)
 
-    peak_F = np.max(np.abs(dist[:, 0:3]), axis=0)
-    peak_M = np.max(np.abs(dist[:, 3:6]), axis=0)
+    force, moment = dist[:, DISTURBANCE_FORCE], dist[:, DISTURBANCE_MOMENT]
+    peak_F = np.max(np.abs(force), axis=0)
+    peak_M = np.max(np.abs(moment), axis=0)
     summary = {
         "problem": problem.name,
         "outcome": "collision" if any_hit else "clear",
@@ -249,9 +252,9 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
         "strapons": strapons,
         "core": {
             "peak_disturbance_moment": peak_M.tolist(),
-            "peak_disturbance_moment_magnitude": float(np.max(np.linalg.norm(dist[:, 3:6], axis=1))),
+            "peak_disturbance_moment_magnitude": float(np.max(moment_magnitude(dist))),
             "peak_disturbance_force": peak_F.tolist(),
-            "peak_disturbance_force_magnitude": float(np.max(np.linalg.norm(dist[:, 0:3], axis=1))),
+            "peak_disturbance_force_magnitude": float(np.max(np.linalg.norm(force, axis=1))),
         },
         "events": traj.events,
         "integration": {
@@ -292,7 +295,7 @@ def _final_state(traj: Trajectory, j: int) -> dict:
     rows = traj.evaluate("outputs", traj.end)[0][0]
     sl = model.strapon_slice(j)
     R_CS = np.array(rot_x(_azimuth(traj, j)))
-    v_rel = R_CS.T @ (xe[sl][3:6] - xe[3:6])
+    v_rel = R_CS.T @ (xe[sl][VELOCITY] - xe[VELOCITY])
     return {"velocity_relative_S": v_rel.tolist(), "radial_velocity": float(v_rel[1]),
-            "rates": rows[j, 9:12].tolist(),
-            "angles_deg": np.degrees(rows[j, 3:6]).tolist()}
+            "rates": rows[j, ROW_RATES].tolist(),
+            "angles_deg": np.degrees(rows[j, ROW_ANGLES]).tolist()}

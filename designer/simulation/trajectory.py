@@ -25,6 +25,7 @@ from designer import criteria as clearance
 from designer.criteria import excursion
 from designer.errors import ProblemError, SolverError
 from designer.model.dynamics import SeparationModel
+from designer.model.metrics import moment_magnitude
 from designer.native.compile import FastCall, native_function, serialized_functions
 from designer.native.driver import SegmentDriver, _library, dense_states
 from designer.problem.paths import numeric_leaves, problem_data
@@ -454,7 +455,7 @@ class Trajectory:
     def core_moment(self, t) -> np.ndarray:
         """Magnitude [N m] of the mechanism's moment on the core (the
         ``disturbance`` output's moment rows, Eq. 14b) at times ``t``, (K,)."""
-        return np.linalg.norm(self.evaluate("disturbance", t)[0][:, 3:6], axis=1)
+        return moment_magnitude(self.evaluate("disturbance", t)[0])
 
     def nodes(self) -> np.ndarray:
         """Samples, time events and state events, sorted [s]: the times at

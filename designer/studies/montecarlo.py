@@ -193,7 +193,7 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     memory.require(n * columns * (8.0 + 12.0), f"{n} samples of {columns} columns",
                    "dispersions.samples", problem.source)
     engine = Engine.choose(workers, scheduler, threads)
-    criteria, skipped = _batch_criteria(problem)
+    criteria, skipped = batch_criteria(problem)
     data = editable_data(problem)
     job = {"problem": data, "source": problem.source, "criteria": criteria,
            "margin": problem.clearance.margin, "seed": seed, "samples": n, "block": int(block),
@@ -439,7 +439,7 @@ def _worst_cases(problem, job, values, arrays, k) -> tuple[list, dict]:
 # helpers
 
 
-def _batch_criteria(problem) -> tuple[list, list]:
+def batch_criteria(problem) -> tuple[list, list]:
     """Criteria the batch can sample (symbolic ones) and the others."""
 
     ok, skipped = [], []

@@ -36,7 +36,7 @@ from designer.batch.evaluator import BatchEvaluator
 from designer.errors import ProblemError
 from designer.problem import dispersions
 from designer.problem.schema import Problem
-from designer.studies.montecarlo import STEP_SAMPLES
+from designer.studies.montecarlo import STEP_SAMPLES, batch_criteria
 
 METHODS = ("form", "importance", "subset")
 TARGET_COV = 0.1
@@ -189,7 +189,8 @@ def clearance_limit_state(problem, *, step: float | None = None):
     if spec is None:
         raise ProblemError("dispersions", "a rare-event estimate needs a [dispersions] section",
                            problem.source)
-    evaluator = BatchEvaluator(problem, list(problem.clearance.criteria), threads=2)
+    criteria, _ = batch_criteria(problem)
+    evaluator = BatchEvaluator(problem, criteria, threads=2)
     evaluator.step = step if step is not None else evaluator.choose_step(spec.draw(spec.seed, 0, STEP_SAMPLES))
     margin = problem.clearance.margin
 
@@ -210,7 +211,7 @@ def rare_event(problem: Problem, method: str, *, seed: int | None = None,
     seed = spec.seed if seed is None else int(seed)
     est, u_star = estimate(g, len(spec.quantities), method, seed=seed,
                            max_evaluations=max_evaluations, target_cov=target_cov)
-    doc = {"problem": problem.name, "criteria": list(problem.clearance.criteria),
+    doc = {"problem": problem.name, "criteria": evaluator.criteria,
            "margin": problem.clearance.margin, "seed": seed, **est.describe(),
            "dispersions": spec.describe()["quantities"], "batch": evaluator.describe()}
     if u_star is not None:

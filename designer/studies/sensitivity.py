@@ -21,7 +21,7 @@ from scipy import special
 from designer.batch.evaluator import BatchEvaluator
 from designer.problem import dispersions
 from designer.problem.schema import Problem
-from designer.studies.montecarlo import STEP_SAMPLES
+from designer.studies.montecarlo import STEP_SAMPLES, batch_criteria
 
 BLOCK = 4096
 """Points per batch call."""
@@ -54,7 +54,7 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     design = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
     X = sample.sample(design, int(base_samples), calc_second_order=False, seed=seed)
     u = special.ndtri(np.clip(X, 1e-12, 1 - 1e-12)).T  # uniform -> independent normal scores
-    criteria = [c for c in problem.clearance.criteria if c != "distance"]
+    criteria, _ = batch_criteria(problem)
     evaluator = BatchEvaluator(problem, criteria, threads=2)
     step = evaluator.choose_step(spec.draw(spec.seed, 0, STEP_SAMPLES))
     worst = np.concatenate([

@@ -116,6 +116,6 @@ def test_symbolic_criteria_are_named_alike_in_the_schema():
     """The schema (no CasADi) lists the criteria the batch evaluator can
     sweep; the criteria package decides it from the modules: they agree."""
     from designer.criteria import SYMBOLIC
-    from designer.problem.envelope import SYMBOLIC_CRITERIA
+    from designer.problem.types import SYMBOLIC_CRITERIA
 
     assert SYMBOLIC == SYMBOLIC_CRITERIA
