@@ -86,20 +86,20 @@ class PhaseGrid:
         return self.X.shape[1]
 
 
-def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs: ca.Function, p, x_start, t_start,
+def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs, x_start, t_start,
                      duration, intervals: int, guess=None, span=None, x_scale=None) -> PhaseGrid:
     """Add one phase's collocation variables and equations to ``opti``.
 
     The right-hand side is evaluated at all collocation points by one
     mapped call, so the NLP's derivatives come from the small model
-    function, not from an expanded graph of every point.
+    function, not from an expanded graph of every point
+    (:mod:`designer.design.pointwise`).
 
     Parameters
     ----------
-    rhs : casadi.Function
-        ``rhs(x, t, p) -> dx/dt`` in this phase's mode.
-    p : MX
-        Parameter vector (design variables inside).
+    rhs : callable
+        ``rhs(X, T) -> dX/dt`` in this phase's mode, at the states ``X``
+        (nx, K) and times ``T`` (1, K) of K points (the parameters inside).
     x_start : MX
         State at the phase's start (a previous phase's end, or a jump of it).
     t_start, duration : MX or float
@@ -125,7 +125,7 @@ def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs: ca.Function, p, x_start
         Xs = ca.repmat(S, 1, N - 1) * Zs
     offsets = np.array([[k + scheme.tau[j] for j in range(1, d + 1)] for k in range(N)]).ravel()
     Tc = t_start + h * ca.DM(offsets).T
-    F = rhs.map(N * d)(Xc, Tc, ca.repmat(p, 1, N * d))
+    F = rhs(Xc, Tc)
     # Every interval at once, by products with constant sparse matrices (a
     # few graph nodes per phase, whatever N: the NLP's derivative graphs stay
     # small and cheap to build and to evaluate).

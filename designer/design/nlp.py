@@ -20,6 +20,7 @@ from designer.criteria import build_smooth, excursion
 from designer.criteria import zone as zone_criterion
 from designer.design.collocation import Scheme, transcribe_phase
 from designer.design.phases import phases_of
+from designer.design.pointwise import PointFunctions
 from designer.model.metrics import strapon_impulse, strapon_spring_energy
 from designer.model.symmetry import ring_turns
 from designer.simulation.trajectory import compiled_model, event_time, integrate
@@ -257,7 +258,8 @@ class DesignNLP:
             grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
                                       representatives(model, traj.p)))
 
-        fixed = _ModeFunctions(fns)
+        design_rows = [i for i, path in enumerate(model.paths) if path in which]
+        fixed = PointFunctions(fns, design_rows, len(model.paths))
         moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")
                                            or spec.constraints.max_core_moment is not None)
         for sg in grids:
@@ -288,21 +290,22 @@ class DesignNLP:
                 opti.subject_to(T >= 0)
                 N = sg.intervals[n_ph]
                 guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
-                grid = transcribe_phase(opti, scheme, fixed.get("rhs", mode), p_sym, x, t0, Tph, N,
+                def at(name, X, T, function=None, mode=mode):
+                    return fixed.at(name, mode, X, T, p_sym, traj.p, function)
+
+                grid = transcribe_phase(opti, scheme, lambda X, T, at=at: at("rhs", X, T), x, t0, Tph, N,
                                         guess=guess, span=(ph.start, dur0), x_scale=x_scale)
                 sg.grids.append(grid)
-                M = grid.size
-                P = ca.repmat(p_sym, 1, M)
-                G = fixed.get("smooth", mode, smooth_fn).map(M)(grid.X, grid.t, P)[rows, :]
+                G = at("smooth", grid.X, grid.t, smooth_fn)[rows, :]
                 con = ca.vec(G) >= m_par
                 opti.subject_to(con)
                 sg.margin_constraints.append(con)
                 sg.clearance.append(G)
-                dist = fixed.get("disturbance", mode).map(M)(grid.X, grid.t, P)[3:6, :] / M_ref
+                dist = at("disturbance", grid.X, grid.t)[3:6, :] / M_ref
                 sg.moments.append((dist, grid.w, grid.t))
                 # the mode sequence holds: springs keep the sign of their phase
                 if model.springs:
-                    delta = fixed.get("deflection", mode).map(M)(grid.X, grid.t, P)
+                    delta = at("deflection", grid.X, grid.t)
                     for j in reps:
                         if not mode[model.modes.released(j)]:
                             continue
@@ -403,7 +406,11 @@ class DesignNLP:
                  "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
-        opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
+        # Exact Hessians need second derivatives, which the expanded scalar
+        # graph gives cheaply; a quasi-Newton solve needs only the Jacobian,
+        # assembled point by point without expanding (design.pointwise).
+        expand = spec.transcription.hessian == "exact"
+        opti.solver("ipopt", {"expand": expand, "print_time": False}, ipopt)
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
         self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
@@ -546,31 +553,12 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> list | None:
         released = [j - 1 for j in sg.reps if ph.mode[model.modes.released(j)]]
         if not released:
             continue  # attached strap-ons: the core cannot turn into them alone
-        M = grid.size
-        Z = fixed.get("excursion", ph.mode, zeta).map(M)(grid.X, grid.t, ca.repmat(sg.p, 1, M))
+        Z = fixed.at("excursion", ph.mode, grid.X, grid.t, sg.p, sg.traj.p, zeta)
         keep = [r for r in rows if r in released]
         con = ca.vec(Z[keep, :]) >= zeta_min
         opti.subject_to(con)
         cons.append(con)
     return cons or None
-
-class _ModeFunctions:
-    """Model functions with the mode fixed (its zeros and ones folded away),
-    ``(x, t, p) -> ...``, built once per (function, mode)."""
-
-    def __init__(self, functions):
-        self.functions = functions
-        self.cache = {}
-
-    def get(self, name: str, mode, function=None) -> ca.Function:
-        key = (name, tuple(np.asarray(mode, dtype=int)))
-        if key not in self.cache:
-            f = function if function is not None else self.functions[name]
-            x = ca.SX.sym("x", f.size1_in(0))
-            t = ca.SX.sym("t")
-            p = ca.SX.sym("p", f.size1_in(2))
-            self.cache[key] = ca.Function(f"{name}_mode", [x, t, p], [f(x, t, p, ca.DM(mode))])
-        return self.cache[key]
 
 def _sensitivity_factor(kind, J, J_scale, M_ref):
     """d(objective in its units)/d(scaled NLP objective J) at the optimum:
