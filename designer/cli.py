@@ -18,6 +18,7 @@ from designer.errors import ProblemError
 from designer.problem import limits
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
+from designer.problem.scenarios import label
 from designer.results.files import save_document, to_json
 from designer.version import __version__
 
@@ -224,7 +225,7 @@ def _print_design(summary: dict, out: Path) -> None:
     for sc in summary["scenarios"]:
         nlp = ", ".join(f"{k} {v:.4f}" for k, v in sc["min_clearance_nlp"].items())
         sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
-        print(f"  scenario {sc['values'] or 'nominal'}: min clearance NLP {nlp} m, simulation {sim} m")
+        print(f"  scenario {label(sc['values'] or {})}: min clearance NLP {nlp} m, simulation {sim} m")
     s = summary["solver"]
     solves = len(summary.get("mesh_history", [])) or 1
     print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations"

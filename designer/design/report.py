@@ -11,6 +11,7 @@ summary lines the command line prints.
 from __future__ import annotations
 
 from designer.design.evaluate import Evaluator
+from designer.problem.scenarios import label
 
 ACTIVE_TOL = 1e-4
 """A condition within this of its bound (m, or relative to the bound) is active."""
@@ -98,7 +99,7 @@ def _slack(c: dict) -> float:
 def _where(c: dict, scenarios: list) -> str:
     values = scenarios[c["scenario"]]["values"] if c["scenario"] < len(scenarios) else None
     who = f"strap-on {c['strapon']}, " if c["strapon"] is not None else ""
-    return f"{who}scenario {values or 'nominal'}"
+    return f"{who}scenario {label(values or {})}"
 
 
 __all__ = ["conditions_report", "lines", "ACTIVE_TOL"]

@@ -20,6 +20,15 @@ DISTURBANCE_MOMENT = slice(3, 6)
 axes (Eq. 14b)."""
 
 
+ZERO_MOMENT = 1e-6
+"""A mechanism moment on the core below this [N m] is zero, not a result:
+a symmetric ring's reactions cancel to rounding noise (about 1e-10 N m),
+and side thrusters put none on the core. Figures and tables say "zero"."""
+
+ZERO_FORCE = 1e-6
+"""Likewise for a force component on the core [N]."""
+
+
 def moment_magnitude(disturbance) -> np.ndarray:
     """|M| [N m] of disturbance rows ``[F; M]`` (last axis of length 6)."""
     return np.linalg.norm(np.asarray(disturbance)[..., DISTURBANCE_MOMENT], axis=-1)

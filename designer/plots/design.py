@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from designer.model.metrics import moment_magnitude
-from designer.plots.figure import show_or_save
+from designer.model.metrics import ZERO_MOMENT, moment_magnitude
+from designer.plots.figure import legend_outside, show_or_save
 from designer.problem.paths import get_path, problem_data
 from designer.problem.scenarios import label
 
@@ -30,7 +30,7 @@ def plot_design_clearance(result, *, filename=None):
         ax.axhline(result.summary["margin"], color="r", ls="--", lw=1, label="margin")
         ax.set_ylabel(f"{name} clearance (m)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        legend_outside(ax)
     axes[-1, 0].set_xlabel("Time (s)")
     axes[0, 0].set_title(f"{result.summary['problem']}: optimum re-simulated "
                          f"({'verified' if result.summary['verified'] else 'NOT verified'}); "
@@ -49,7 +49,7 @@ def plot_design_moment(result, *, filename=None):
     ax.set_ylabel("Moment on the core (N m)")
     ax.set_title("Mechanism disturbance on the core (optimum; dots: collocation points)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    legend_outside(ax)
     return show_or_save(fig, filename)
 
 def plot_design_variables(result, *, filename=None):
@@ -72,7 +72,7 @@ def plot_design_variables(result, *, filename=None):
     ax.set_xlim(-0.05, 1.05)
     ax.set_ylim(-0.7, len(paths) - 0.3)
     ax.set_xlabel("Position within bounds (0 = lower, 1 = upper)")
-    ax.legend(fontsize=7, loc="lower right")
+    legend_outside(ax)
     ax.set_title(f"Design variables: {s['objective']['name']} = {s['objective']['value']:.5g}")
     return show_or_save(fig, filename)
 
@@ -84,31 +84,49 @@ def plot_design_comparison(result, *, filename=None):
     """Starting design against the optimum, every scenario: least clearance
     of the first design criterion and the core moment."""
     name = result.summary["criteria"][0]
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    moment = has_core_moment(result.start) or has_core_moment(result.verification)
+    if moment:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    else:  # side thrusters: no moment on the core to compare
+        fig, a1 = plt.subplots(figsize=(7, 3.5))
     for i, (values, before, after) in enumerate(zip(result.scenarios, result.start, result.verification)):
         col = f"C{i}"
         t, c = _least(before, name)
         a1.plot(t, c, "--", color=col, lw=1)
         t, c = _least(after, name)
         a1.plot(t, c, color=col, label=label(values))
-        a2.plot(before.disturbance_times, moment_magnitude(before.disturbance), "--",
-                color=col, lw=1)
-        a2.plot(after.disturbance_times, moment_magnitude(after.disturbance), color=col)
-    a1.axhline(result.summary["margin"], color="r", ls="--", lw=1)
+        if moment:
+            a2.plot(before.disturbance_times, moment_magnitude(before.disturbance), "--",
+                    color=col, lw=1)
+            a2.plot(after.disturbance_times, moment_magnitude(after.disturbance), color=col)
+    a1.axhline(result.summary["margin"], color="r", ls="--", lw=1, label="margin")
     a1.set_ylabel(f"{name} clearance (m)")
-    a2.set_ylabel("Moment on core (N m)")
-    a2.set_xlabel("Time (s)")
-    a1.set_title("Start (dashed) and optimum (solid)")
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-    a1.legend(fontsize=7)
+    last = a2 if moment else a1
+    if moment:
+        a2.set_ylabel("Moment on core (N m)")
+        a2.grid(alpha=0.3)
+    last.set_xlabel("Time (s)")
+    a1.set_title("Start (dashed) and optimum (solid)"
+                 + ("" if moment else "; the moment on the core is zero"))
+    a1.grid(alpha=0.3)
+    legend_outside(a1)
     return show_or_save(fig, filename)
 
+def has_core_moment(simulations) -> bool:
+    """Whether any of the simulations puts a moment on the core above
+    :data:`~designer.model.metrics.ZERO_MOMENT` (side thrusters put none)."""
+    return any(float(moment_magnitude(sim.disturbance).max(initial=0.0)) >= ZERO_MOMENT
+               for sim in simulations)
+
+
 def design_figures(result, directory) -> list:
-    """Every figure of a design, written into ``directory``."""
+    """Every figure of a design, written into ``directory``;
+    ``design_core_moment.png`` only when the moment on the core is not zero
+    (not for side thrusters)."""
     out = [plot_design_variables(result, filename=directory / "design_variables.png")]
     if result.verification:
-        out += [plot_design_clearance(result, filename=directory / "design_clearance.png"),
-                plot_design_moment(result, filename=directory / "design_core_moment.png"),
-                plot_design_comparison(result, filename=directory / "design_comparison.png")]
+        out.append(plot_design_clearance(result, filename=directory / "design_clearance.png"))
+        if has_core_moment(result.verification):
+            out.append(plot_design_moment(result, filename=directory / "design_core_moment.png"))
+        out.append(plot_design_comparison(result, filename=directory / "design_comparison.png"))
     return out

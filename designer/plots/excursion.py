@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from designer.plots.figure import show_or_save
+from designer.plots.figure import coincident_groups, legend_outside, show_or_save, strapons_text
 
 
 def _rot(psi):
@@ -48,22 +48,27 @@ def plot_excursion(result_like, *, filename=None):
     """
     hist = _history(result_like)
     t = hist["times"]
-    fig, (ax, gx, zx) = plt.subplots(1, 3, figsize=(14, 5.5),
+    fig, (ax, gx, zx) = plt.subplots(1, 3, figsize=(14, 6.5),
                                      gridspec_kw={"width_ratios": [2.2, 1, 1.1]})
     j_min = hist["min_strapon"]
     any_limited = False
-    for j, entry in hist["strapons"].items():
-        if not entry["separating"]:
-            continue
+    separating = [j for j, entry in hist["strapons"].items() if entry["separating"]]
+    # strap-ons whose histories coincide (a symmetric ring) share one line
+    curves = {j: np.nan_to_num(np.degrees(hist["zeta"][:, j - 1]), nan=-1.0, posinf=-2.0,
+                               neginf=-3.0) for j in separating}
+    groups = coincident_groups(curves, 1e-6)
+    for group in groups:
+        j = j_min if j_min in group else group[0]
+        entry = hist["strapons"][j]
         z = np.degrees(hist["zeta"][:, j - 1])
         z = np.where(np.isfinite(z), z, np.nan)
         any_limited |= bool(np.isfinite(z).any())
-        line, = ax.plot(t, z, lw=1.5, label=f"strap-on {j}")
+        line, = ax.plot(t, z, lw=1.5, label=strapons_text(group))
         if j == j_min:
             for key, ls, end in (("zeta_aft", "--", "aft"), ("zeta_forward", ":", "forward")):
                 zk = np.degrees(hist[key][:, j - 1])
                 ax.plot(t, np.where(np.isfinite(zk), zk, np.nan), ls, color=line.get_color(),
-                        lw=0.9, label=f"strap-on {j}, {end} end toward it")
+                        lw=0.9, label=f"{strapons_text(group)}, {end} end toward it")
         if entry["min_time"] is not None:
             zm = math.degrees(entry["min"])
             ax.plot([entry["min_time"]], [zm], "o", color=line.get_color(), ms=5)
@@ -78,7 +83,7 @@ def plot_excursion(result_like, *, filename=None):
     ax.set_ylim(bottom=0)
     ax.set_title(f"Permissible core attitude excursion: {hist['problem']}")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_outside(ax, "below", fontsize=8, ncol=2)
     _geometry_panel(gx, zx, hist, j_min)
     fig.tight_layout()
     return show_or_save(fig, filename)
@@ -125,7 +130,7 @@ def _geometry_panel(gx, zx, hist, j):
     gx.set_xlabel("Radial distance from the core axis r (m)")
     gx.set_ylabel("Height above the core centre of mass h (m)")
     gx.set_title(title, fontsize=9)
-    gx.legend(fontsize=7, loc="lower right")
+    legend_outside(gx, "below")
 
 
 def _zoom(zx, D, cf, cb, psi, s_pts, q1, half=0.2):
@@ -141,4 +146,4 @@ def _zoom(zx, D, cf, cb, psi, s_pts, q1, half=0.2):
     zx.set_xlabel("r (m)")
     zx.set_ylabel("h (m)")
     zx.set_title(f"Near Q1 = ({q1[0]:.3f}, {q1[1]:.3f}) m", fontsize=9)
-    zx.legend(fontsize=7)
+    legend_outside(zx, "below")

@@ -10,23 +10,28 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from designer.plots.figure import show_or_save
+from designer.problem import units
 
 SCATTER_POINTS = 5000
 """Most samples drawn in a scatter panel (evenly thinned beyond)."""
 
 
 def plot_clearance_distribution(result, *, filename=None):
-    """Histogram of the least minimum clearance per sample, and its
-    empirical distribution function on a log scale (the tail that decides)."""
+    """Histogram of the least minimum clearance per sample, counts on a log
+    scale (so that the tail of a few samples shows under the spike of those
+    that keep the initial gap), and its empirical distribution function on a
+    log scale (the tail that decides)."""
     doc = result.document
     worst = result.arrays["worst"]
     margin = doc["margin"]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
     bins = min(80, max(10, int(math.sqrt(len(worst)))))
     ax.hist(worst, bins=bins, color="tab:blue", alpha=0.8)
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=0.5)
     ax.axvline(margin, color="r", ls="--", lw=1, label=f"margin {margin:g} m")
     ax.set_xlabel("Least minimum clearance over criteria and strap-ons (m)")
-    ax.set_ylabel("Samples")
+    ax.set_ylabel("Samples per bin (log scale)")
     lo, hi = doc["ci95"]
     ax.set_title(f"{doc['problem']}: P(collision) = {doc['p_collision']:.3g} "
                  f"[{lo:.2g}, {hi:.2g}] (95 %), n = {doc['samples']}", fontsize=9)
@@ -56,11 +61,13 @@ def plot_sensitivity(result, *, filename=None):
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
     for ax, path in zip(axes.ravel(), paths):
         v = values[path]
+        unit = units.unit(path)
         ax.plot(v[keep], worst[keep], ".", ms=2, color="tab:blue", alpha=0.5)
         ax.plot(v[bad], worst[bad], ".", ms=3, color="tab:red")
         ax.axhline(margin, color="r", ls="--", lw=1)
         r = np.corrcoef(v, worst)[0, 1] if np.std(v) > 0 else float("nan")
-        ax.set_title(f"{path}  (r = {r:+.2f})", fontsize=8)
+        ax.set_title(f"{units.path_text(path)}  (r = {r:+.2f})", fontsize=8)
+        ax.set_xlabel(unit or "factor", fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
     for ax in axes.ravel()[len(paths):]:
@@ -99,7 +106,7 @@ def plot_sobol(doc: dict, *, filename=None):
                 alpha=0.6, label="total ST")
         ax.errorbar([r["S1"] for _, r in rows], y, xerr=[r["S1_conf"] for _, r in rows], fmt="o",
                     color="k", ms=4, label="first order S1")
-        ax.set_yticks(y, [_label(path) for path, _ in rows], fontsize=8)
+        ax.set_yticks(y, [units.path_text(path) for path, _ in rows], fontsize=8)
         ax.set_xlim(left=min(0.0, min(r["S1"] - r["S1_conf"] for _, r in rows)))
         ax.set_xlabel("Sobol index (share of the variance)")
         ax.set_title(f"Sensitivity of the {title}")
@@ -108,14 +115,6 @@ def plot_sobol(doc: dict, *, filename=None):
     fig.suptitle(f"{doc['problem']}: which tolerance matters ({sens['separations']} separations)")
     fig.tight_layout()
     return show_or_save(fig, filename)
-
-
-def _label(path: str) -> str:
-    """A per-strap-on path with its strap-on numbered from 1 (as in the files' lists)."""
-    head, _, last = path.rpartition(".")
-    if last.isdigit() and head.startswith("strapons."):
-        return f"{head} (strap-on {int(last) + 1})"
-    return path
 
 
 def montecarlo_figures(result, directory) -> list:

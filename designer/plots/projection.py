@@ -10,11 +10,11 @@ import numpy as np
 from matplotlib.patches import Circle
 
 from designer.model.geometry import strapon_azimuth
-from designer.plots.figure import show_or_save
+from designer.plots.figure import legend_outside, show_or_save
 from designer.results.files import atomic_write
 
 
-def _frames(poses, k, b):
+def relative_pose(poses, k, b):
     """Centre of mass relative to the core's [m] and axis of body b at sample k
     (the paper's Method 3 looks at the motion relative to the core)."""
     x = poses[k, b, 0:3] - poses[k, 0, 0:3]
@@ -43,7 +43,7 @@ def draw_views(result, k: int, axes, *, alpha=1.0, color=None, label=None, bodie
     half_d = s.diameter / 2
     poses = result.poses
     if bodies:
-        xc, ac = _frames(poses, k, 0)
+        xc, ac = relative_pose(poses, k, 0)
         R_core = p.core.diameter / 2 + half_d
         reach = min(p.core.forward_length, 12.0), min(p.core.aft_length, 12.0)
         for sign in (1, -1):
@@ -53,7 +53,7 @@ def draw_views(result, k: int, axes, *, alpha=1.0, color=None, label=None, bodie
         for b in range(1, s.count + 1):
             if b in p.separating:
                 continue
-            xb, _ = _frames(poses, k, b)
+            xb, _ = relative_pose(poses, k, b)
             axes[1].add_patch(Circle((xb @ e_r, xb @ e_t), s.diameter, fill=False, ls=":", ec="0.4"))
             axes[1].add_patch(Circle((xb @ e_r, xb @ e_t), half_d, color="0.9"))
             axes[1].annotate(str(b), (xb @ e_r, xb @ e_t), ha="center", va="center", fontsize=7)
@@ -64,7 +64,7 @@ def draw_views(result, k: int, axes, *, alpha=1.0, color=None, label=None, bodie
                              ":", color="0.6", lw=0.8)
     color = "C0" if color is None else color
     for j in p.separating:
-        x, a = _frames(poses, k, j)
+        x, a = relative_pose(poses, k, j)
         nose, aft = x + s.forward_length * a, x - s.aft_length * a
         for ax, (u, v) in zip(axes, ((e_r, e1), (e_r, e_t))):
             ax.annotate("", xy=(nose @ u, nose @ v), xytext=(aft @ u, aft @ v),
@@ -81,7 +81,7 @@ def _extent(result, picks):
     pts = []
     for k in picks:
         for j in range(1, s.count + 1):
-            x, a = _frames(result.poses, k, j)
+            x, a = relative_pose(result.poses, k, j)
             pts += [x + s.forward_length * a, x - s.aft_length * a]
     pts = np.array(pts)
     pad = s.diameter + 0.5
@@ -117,7 +117,7 @@ def plot_projection(result, *, filename=None, count: int = 6):
     lim = max(abs(r0), abs(r1), abs(t0), abs(t1))
     axes[1].set_xlim(-lim, lim)
     axes[1].set_ylim(-lim, lim)
-    axes[0].legend(fontsize=7, loc="lower right")
+    legend_outside(axes[0], "below", ncol=2)
     fig.suptitle(f"Two-plane projection: {result.summary['problem']} ({result.summary['outcome']})")
     return show_or_save(fig, filename)
 

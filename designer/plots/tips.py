@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.plots.figure import show_or_save
+from designer.plots.figure import legend_outside, show_or_save
 
 
 def plot_tips(result, *, filename=None):
@@ -37,5 +37,5 @@ def plot_tips(result, *, filename=None):
     ax.set_ylabel("Axial position of strap-on tip from core tip (m)")
     ax.set_title(f"Pair of tips, strap-on {j}: {result.summary['problem']}")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     return show_or_save(fig, filename)

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, model_validator
 
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.suggest import not_a_key
+from designer.problem.units import assignment_text
 
 
 class Scenarios(BaseModel):
@@ -88,11 +89,12 @@ def expand(problem) -> list[dict[str, float]]:
 
 
 def label(values: dict[str, float]) -> str:
-    """Short text for a scenario, e.g. ``thrust.magnitude = 10000``
-    (figures, tables)."""
+    """Text for a scenario, its whole key paths with units, e.g.
+    ``strapons.thrust.magnitude = 10 kN`` (figures, tables, reports);
+    "nominal" when it sets nothing."""
     if not values:
         return "nominal"
-    return ", ".join(f"{'.'.join(k.split('.')[-2:])} = {v:g}" for k, v in values.items())
+    return ", ".join(assignment_text(k, v) for k, v in values.items())
 
 
 __all__ = ["Scenarios", "check", "expand", "label"]

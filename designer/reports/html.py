@@ -39,6 +39,8 @@ from pathlib import Path
 import jinja2
 import markupsafe
 
+from designer.problem.scenarios import label as scenario_label
+from designer.problem.units import path_text
 from designer.results.files import TIMING_FILE, atomic_write_text, merge_timings
 from designer.studies import compare
 from designer.version import __version__
@@ -120,7 +122,24 @@ def _values_text(values) -> str:
         return "nominal"
     if not isinstance(values, dict):
         return _fmt(values)
-    return ", ".join(f"{k} = {_fmt(v, 'g')}" for k, v in values.items())
+    try:  # the key paths with their units, as in the figures
+        return scenario_label({str(k): float(v) for k, v in values.items()})
+    except (KeyError, TypeError, ValueError):  # not key paths of a problem, or not numbers
+        return ", ".join(f"{k} = {_fmt(v, 'g')}" for k, v in values.items())
+
+def _timing_pairs(timing) -> list:
+    """Rows of a ``timing_s`` map: durations in s, rates (``*_per_s``) per second."""
+    if not isinstance(timing, dict):
+        return []
+    pairs = []
+    for k, v in timing.items():
+        if not _is_number(v):
+            continue
+        if k.endswith("_per_s"):
+            pairs.append((f"{k[:-len('_per_s')].replace('_', ' ')} per second", v))
+        else:
+            pairs.append((f"time: {k.replace('_', ' ')} (s)", v))
+    return pairs
 
 def _is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -460,16 +479,22 @@ def _design_scenarios_table(doc: dict) -> str:
     headers = ["scenario"]
     for c in crits:
         headers += [f"{c} NLP (m)", f"{c} re-simulated (m)"]
-    headers += ["margin kept", "peak core moment (N m)"]
+    # a thruster design's moment on the core is zero in every scenario: no column of zeros
+    moment = any(_is_number(s.get("peak_core_moment_sim")) and s["peak_core_moment_sim"] != 0
+                 for s in scenarios)
+    headers += ["margin kept"] + (["peak core moment (N m)"] if moment else [])
     rows = []
     for s in scenarios:
         row = [_values_text(s.get("values"))]
         for c in crits:
             row += [_fmt((s.get("min_clearance_nlp") or {}).get(c), ".6f"),
                     _fmt((s.get("min_clearance_sim") or {}).get(c), ".6f")]
-        row += [_fmt(s.get("margin_kept_sim")), _fmt(s.get("peak_core_moment_sim"), ".4g")]
+        row += [_fmt(s.get("margin_kept_sim"))]
+        if moment:
+            row += [_fmt(s.get("peak_core_moment_sim"), ".4g")]
         rows.append(row)
-    return _h3("Scenarios: least clearance of the optimum") + _table(headers, rows)
+    note = "" if moment else _p("The mechanism's moment on the core is zero in every scenario.")
+    return _h3("Scenarios: least clearance of the optimum") + _table(headers, rows) + note
 
 def _solver_table(doc: dict) -> str:
     solver = doc.get("solver") or {}
@@ -608,8 +633,7 @@ def _envelope_run_table(doc: dict) -> str:
     batch = doc.get("batch") or {}
     table = _kv_table([("cases", doc.get("cases")), ("batch step (s)", batch.get("max_step_s")),
                        ("threads", batch.get("threads")),
-                       *[(f"time: {k.replace('_', ' ')} (s)", v) for k, v in timing.items()
-                         if _is_number(v)]])
+                       *_timing_pairs(timing)])
     return _h3("Run") + table if table else ""
 
 def _envelope(folder: Path, doc: dict) -> list[str]:
@@ -706,6 +730,8 @@ def _core_moment_table(doc: dict) -> str:
     peak = doc.get("core_moment_peak")
     if not isinstance(peak, dict):
         return ""
+    if peak.get("max") == 0:  # thrusters: no moment on the core in any sample
+        return _p("The mechanism's moment on the core is zero in every sample.")
     rows = [["mean", _fmt(peak.get("mean"), ".4g")], ["standard deviation", _fmt(peak.get("std"), ".4g")]]
     rows = [r for r in rows if r[1] != "—"]
     rows += [[f"quantile {q}", v] for q, v in _quantile_rows(peak.get("quantiles"), ".4g")]
@@ -717,7 +743,8 @@ def _dispersions_table(doc: dict) -> str:
     for d in doc.get("dispersions") or []:
         if isinstance(d, dict):
             params = {k: v for k, v in d.items() if k not in ("path", "distribution")}
-            rows.append([_fmt(d.get("path")), _fmt(d.get("distribution")), _fmt(params, "g")])
+            rows.append([_fmt(path_text(str(d.get("path")))), _fmt(d.get("distribution")),
+                         _fmt(params, "g")])
     return (_h3("Dispersions (SI units of each key path)")
             + _table(["key path", "distribution", "parameters"], rows)) if rows else ""
 
@@ -737,9 +764,7 @@ def _worst_table(folder: Path, doc: dict) -> str:
 
 def _montecarlo_run_table(doc: dict) -> str:
     timing = doc.get("timing_s")
-    pairs = [("seed", doc.get("seed"))]
-    if isinstance(timing, dict):
-        pairs += [(f"time: {k.replace('_', ' ')} (s)", v) for k, v in timing.items() if _is_number(v)]
+    pairs = [("seed", doc.get("seed")), *_timing_pairs(timing)]
     table = _kv_table(pairs)
     return _h3("Run") + table if table else ""
 
