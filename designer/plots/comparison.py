@@ -6,10 +6,19 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 
-from designer.plots.figure import show_or_save
+from designer.model.metrics import ZERO_MOMENT
+
+from designer.plots.figure import legend_outside, show_or_save
 
 _STYLES = ["-", "--", ":", "-."]
+MARGIN_STYLES = [{"color": "k", "ls": "--"}, {"color": "tab:purple", "ls": "-."},
+                 {"color": "tab:brown", "ls": (0, (1, 1.5))},
+                 {"color": "tab:olive", "ls": (0, (8, 2, 1, 2, 1, 2))}]
+"""One style per distinct margin of the designs compared (colour and
+dashes), its value written at the right end: under the lowest line, over
+the others."""
 
 
 def _style(result, run) -> dict:
@@ -36,11 +45,17 @@ def plot_comparison_clearance(result, *, filename=None):
             t, c = run.clearance[name]
             ax.plot(t, c, label=_label(run), **_style(result, run))
         for k, margin in enumerate(sorted({r.margin for r in runs})):
-            ax.axhline(margin, color="k", ls=(0, (6, 3 + 2 * k)), lw=0.8,
-                       label=f"margin {margin:g} m")
+            style = MARGIN_STYLES[k % len(MARGIN_STYLES)]
+            who = [d for d in dict.fromkeys(r.design for r in runs if r.margin == margin)]
+            ax.axhline(margin, color=style["color"], ls=style["ls"], lw=1.2,
+                       label=f"margin {margin:g} m ("
+                       + (who[0] if len(who) == 1 else f"{len(who)} designs") + ")")
+            ax.annotate(f"margin {margin:g} m", (1.0, margin), xycoords=("axes fraction", "data"),
+                        xytext=(-3, -2 if k == 0 else 2), textcoords="offset points", ha="right",
+                        va="top" if k == 0 else "bottom", fontsize=7, color=style["color"])
         ax.set_ylabel(f"{name} clearance (m)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        legend_outside(ax)
     axes[-1, 0].set_xlabel("Time (s)")
     axes[0, 0].set_title("Clearance, least over the separating strap-ons")
     return show_or_save(fig, filename)
@@ -65,12 +80,24 @@ def plot_comparison_moment(result, *, filename=None):
     ax.set_title("Mechanism disturbance moment on the core")
     ax.grid(alpha=0.3)
     if any(r.moment is not None for r in result.runs):
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        legend_outside(ax)
     return show_or_save(fig, filename)
 
 
+def has_core_moment(result) -> bool:
+    """Whether any run puts a moment on the core above
+    :data:`~designer.model.metrics.ZERO_MOMENT` (side thrusters put none,
+    a black box's is not modelled)."""
+    return any(r.moment is not None and float(np.max(r.moment[1], initial=0.0)) >= ZERO_MOMENT
+               for r in result.runs)
+
+
 def comparison_figures(result, directory: Path) -> list[Path]:
-    """Both overlay figures, written into ``directory``."""
+    """The overlay figures, written into ``directory``:
+    ``comparison_clearance.png``, and ``comparison_core_moment.png`` when
+    some design puts a moment on the core (not a figure of zeros)."""
     directory = Path(directory)
-    return [plot_comparison_clearance(result, filename=directory / "comparison_clearance.png"),
-            plot_comparison_moment(result, filename=directory / "comparison_core_moment.png")]
+    out = [plot_comparison_clearance(result, filename=directory / "comparison_clearance.png")]
+    if has_core_moment(result):
+        out.append(plot_comparison_moment(result, filename=directory / "comparison_core_moment.png"))
+    return out

@@ -8,11 +8,10 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
-from designer.plots.figure import show_or_save
+from designer.plots.figure import legend_outside, show_or_save
 
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
@@ -78,29 +77,75 @@ def plot_envelope(result, *, filename=None):
     return show_or_save(fig, filename)
 
 
+OVERLAP_SHOWN = 10.0
+"""The overlap side of ``envelope_fields.png`` is graded down to this many
+times the safe side's range below the margin; deeper is one colour."""
+
+
+def field_levels(lo: float, m: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """Evenly spaced colour levels [m] on each side of the margin ``m``:
+    from ``lo`` up to ``m`` (overlap side) and from ``m`` up to ``hi`` (safe
+    side), each at a round step, so that each colour bar is drawn to scale."""
+    def even(a: float, b: float, most: int) -> np.ndarray:
+        span = max(b - a, 1e-12)
+        step = min((k * 10.0 ** e for e in range(-6, 4) for k in (1.0, 2.0, 2.5, 5.0)
+                    if span / (k * 10.0 ** e) <= most), default=span)
+        first = np.floor(a / step) * step
+        last = np.ceil(b / step) * step
+        return first + step * np.arange(int(round((last - first) / step)) + 1)
+
+    unsafe = even(lo, m, 10)
+    unsafe = np.append(unsafe[unsafe < m], m)
+    safe = even(m, hi, 8)
+    safe = np.insert(safe[safe > m], 0, m)
+    return unsafe, safe
+
+
 def plot_fields(result, *, filename=None):
-    """Per scenario: the minimum clearance over the window as a contour
-    plot, with the refined boundary (clearance = margin)."""
+    """Per scenario: the minimum clearance over the window, cell by cell
+    (``pcolormesh``: the grid's values, no interpolation), with the refined
+    boundary (clearance = margin). Two colour bars, each with even levels:
+    the safe side (clearance >= margin, greens, a few cm) and the overlap
+    side (reds), so that neither squeezes the other. Overlaps deeper than
+    :data:`OVERLAP_SHOWN` times the safe side's range share the deepest red:
+    there the bodies pass through each other, and the least clearance of
+    the batch's samples is no design information (its sampling shows as a
+    sawtooth)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
     S = len(result.scenarios)
     cols = min(S, 2)
     rows = int(np.ceil(S / cols))
-    fig, axs = plt.subplots(rows, cols, figsize=(6 * cols, 4.5 * rows), squeeze=False)
+    fig, axs = plt.subplots(rows, cols, figsize=(6.8 * cols, 4.5 * rows), squeeze=False)
     a, b = _extent(result)
     m = result.margin
-    lo = min(float(np.percentile(result.min_clearance, 2)), m - 1e-3)
     hi = max(float(np.max(result.min_clearance)), m + 1e-3)
-    # two colour slopes: the safe side (a few cm) is as readable as the deep side
-    levels = np.concatenate([np.linspace(lo, m, 13)[:-1], np.linspace(m, hi, 9)])
-    norm = TwoSlopeNorm(vmin=lo, vcenter=m, vmax=hi)
+    lo = min(float(np.min(result.min_clearance)), m - 1e-3)
+    floor = max(lo, m - OVERLAP_SHOWN * (hi - m))
+    unsafe_levels, safe_levels = field_levels(floor, m, hi)
+    deeper = lo < unsafe_levels[0]
+    # light next to the margin on both sides, but never white: the boundary stays visible
+    reds = ListedColormap(plt.get_cmap("Reds")(np.linspace(0.9, 0.2, len(unsafe_levels) - 1)))
+    greens = ListedColormap(plt.get_cmap("Greens")(np.linspace(0.25, 0.9, len(safe_levels) - 1)))
+    if deeper:
+        reds.set_under(plt.get_cmap("Reds")(1.0))
+    unsafe_norm = BoundaryNorm(unsafe_levels, reds.N)
+    safe_norm = BoundaryNorm(safe_levels, greens.N)
     for s in range(S):
         ax = axs[s // cols][s % cols]
-        cs = ax.contourf(a, b, np.clip(result.min_clearance[s], lo, None).T, levels=levels,
-                         cmap="RdYlGn", norm=norm)
+        field = result.min_clearance[s].T
+        over = ax.pcolormesh(a, b, np.ma.masked_less(field, m), cmap=greens, norm=safe_norm,
+                             shading="nearest", rasterized=True)
+        under = ax.pcolormesh(a, b, np.ma.masked_greater_equal(field, m), cmap=reds,
+                              norm=unsafe_norm, shading="nearest", rasterized=True)
         for ln in result.boundaries[s]:
             ax.plot(ln[:, 0], ln[:, 1], "k", lw=1.2)
         _labels(ax, result)
         ax.set_title(f"{result.labels[s]}: safe {100 * result.safe[s].mean():.0f} %", fontsize=9)
-        fig.colorbar(cs, ax=ax, label="Minimum clearance (m)")
+        fig.colorbar(over, ax=ax, ticks=safe_levels, spacing="proportional", pad=0.02,
+                     label="Clearance >= margin (m)")
+        fig.colorbar(under, ax=ax, ticks=unsafe_levels, spacing="proportional", pad=0.12,
+                     extend="min" if deeper else "neither", label="Clearance < margin (m)")
     for k in range(S, rows * cols):
         axs[k // cols][k % cols].axis("off")
     fig.suptitle(f"Minimum clearance over the window: {result.document['problem']} "
@@ -150,7 +195,7 @@ def plot_verification(result, *, filename=None):
     ax.set_ylabel("Worst minimum clearance over scenarios (m)")
     ax.set_title("Verification by single-case re-simulation", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     return show_or_save(fig, filename)
 
 
