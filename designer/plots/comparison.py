@@ -9,7 +9,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from designer.model.metrics import ZERO_MOMENT
-
 from designer.plots.figure import legend_outside, show_or_save
 
 _STYLES = ["-", "--", ":", "-."]

@@ -128,7 +128,7 @@ def plot_fields(result, *, filename=None):
     reds = ListedColormap(plt.get_cmap("Reds")(np.linspace(0.9, 0.2, len(unsafe_levels) - 1)))
     greens = ListedColormap(plt.get_cmap("Greens")(np.linspace(0.25, 0.9, len(safe_levels) - 1)))
     if deeper:
-        reds.set_under(plt.get_cmap("Reds")(1.0))
+        reds = reds.with_extremes(under=plt.get_cmap("Reds")(1.0))
     unsafe_norm = BoundaryNorm(unsafe_levels, reds.N)
     safe_norm = BoundaryNorm(safe_levels, greens.N)
     for s in range(S):

@@ -251,7 +251,9 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
 
 def test_cli_compare_writes_the_files(tmp_path, capsys):
     """``designer compare`` exits 0 and writes the CSV, markdown, JSON and
-    both figures; case 2's first contact is the earliest of its strap-ons'."""
+    the clearance figure, and no core-moment figure of zeros (side thrusters
+    put no moment on the core, a black box's is not modelled); case 2's
+    first contact is the earliest of its strap-ons'."""
     from designer.cli import main
 
     out = tmp_path / "cmp"
@@ -260,8 +262,8 @@ def test_cli_compare_writes_the_files(tmp_path, capsys):
     assert f"written to {out}/" in capsys.readouterr().out
     for name in ("comparison.csv", "comparison.md", "comparison.json"):
         assert (out / name).stat().st_size > 0
-    for name in ("comparison_clearance.png", "comparison_core_moment.png"):
-        assert_figure(out / name)
+    assert_figure(out / "comparison_clearance.png")
+    assert not (out / "comparison_core_moment.png").exists()
     doc = json.loads((out / "comparison.json").read_text())
     contact = doc["designs"][0]["scenarios"][0]["contact"]
     s = designer.simulate(designer.load_problem(files[0])).summary

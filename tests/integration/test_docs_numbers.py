@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from designer.problem.scenarios import label
+
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "results"
 
@@ -121,7 +123,8 @@ def test_compare_doc_quotes_the_margins_kept():
     design = next(d for d in doc["designs"] if d["name"] == "config-a-thruster-design")
     kept = {sc["label"]: sc["min_clearance"]["zone"]["value"] - design["margin"]
             for sc in design["scenarios"]}
-    low, high = kept["thrust.magnitude = 0"], kept["thrust.magnitude = 35000"]
+    low = kept[label({"strapons.thrust.magnitude": 0.0})]  # "strapons.thrust.magnitude = 0 N"
+    high = kept[label({"strapons.thrust.magnitude": 35e3})]
     text = _doc("docs/compare.md")
     assert f"keep it by {low * 1e6:.0f} µm (0 N) and {high * 1e6:.0f} µm (35 kN)" in text
     for label in kept:

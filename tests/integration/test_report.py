@@ -308,3 +308,25 @@ def test_design_with_reliability(tmp_path, copy):
     text = _parse(designer.report(folder)).plain
     assert "P(contact) <= 0.00135 at 90 % confidence: CERTIFIED by 5 contacts in 20000 fresh samples" in text
     assert "price of reliability" in text and "24882.2" in text and "0.0154" in text
+
+
+def test_rates_per_second_and_no_column_of_zero_moments(tmp_path):
+    """The Monte Carlo run's rate reads "samples per second" (not "samples
+    per s (s)"); a thruster design's scenario table has no peak core moment
+    column (zero in every scenario) but says so, and labels its scenarios by
+    the whole key path with the unit."""
+    bundled = Path(__file__).resolve().parents[2] / "results"
+    doc = json.loads((bundled / "config-a-thruster-montecarlo" / "montecarlo.json").read_text())
+    doc["timing_s"] = {"total": 10.0, "samples_per_s": 2000.0}  # run times live in timing.json
+    folder = tmp_path / "mc"
+    folder.mkdir()
+    (folder / "montecarlo.json").write_text(json.dumps(doc))
+    page = designer.report(folder).read_text()
+    assert "samples per second" in page and "samples per s (s)" not in page
+    assert "time: total (s)" in page
+    page = designer.report(bundled / "config-a-thruster-design", out=tmp_path / "d.html").read_text()
+    scenarios = page[page.index("Scenarios: least clearance of the optimum"):]
+    scenarios = scenarios[:scenarios.index("</table>") + 200]
+    assert "peak core moment" not in scenarios
+    assert "zero in every scenario" in scenarios
+    assert "strapons.thrust.magnitude = 35 kN" in scenarios
