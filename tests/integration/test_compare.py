@@ -232,7 +232,7 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
     rows = list(csv.DictReader(comparison.comparison_csv(doc).splitlines()))
     assert len(rows) == 6
     by = {(r["design"], r["scenario"]): r for r in rows}
-    assert by["config-a-thruster-design", "thrust.magnitude = 0"]["min_clearance_tips_m"] == ""
+    assert by["config-a-thruster-design", "strapons.thrust.magnitude = 0 N"]["min_clearance_tips_m"] == ""
     assert by["config-a-black-box", "nominal"]["core_moment_peak_Nm"] == ""
     assert by["config-a-springs", "nominal"]["impulse_Ns"] == ""
     assert float(by["config-a-springs", "nominal"]["spring_energy_J"]) == pytest.approx(1000.0)

@@ -127,8 +127,8 @@ def test_compare_doc_quotes_the_margins_kept():
     high = kept[label({"strapons.thrust.magnitude": 35e3})]
     text = _doc("docs/compare.md")
     assert f"keep it by {low * 1e6:.0f} µm (0 N) and {high * 1e6:.0f} µm (35 kN)" in text
-    for label in kept:
-        assert f"| `config-a-thruster-design` | {label} |" in text
+    for scenario in kept:
+        assert f"| `config-a-thruster-design` | {scenario} |" in text
 
 
 def test_reliability_doc_quotes_the_bundled_design():

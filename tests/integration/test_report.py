@@ -176,7 +176,8 @@ def test_design(tmp_path, copy):
     doc = json.loads((folder / "design.json").read_text())
     page = _parse(designer.report(folder))
     _self_contained(page)
-    assert len(page.images) == 4
+    assert len(page.images) == 3  # no core-moment figure: side thrusters put none on the core
+    assert not (folder / "design_core_moment.png").exists()
     text = page.plain
     assert "OPTIMAL, verified by simulation" in text
     assert f"total_impulse (worst scenario) = {doc['objective']['value']:.6g} N s" in text
