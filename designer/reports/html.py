@@ -666,12 +666,12 @@ def _comparison(folder: Path, doc: dict) -> list[str]:
     head = [_verdict(f"{len(designs)} designs compared" + (": " + ", ".join(names) if names else ""),
                      None)] if designs else []
     if designs and all(isinstance(d.get("scenarios"), list) for d in designs):
-        criteria = list(doc.get("criteria") or [])
-        header = [_inline(h) for h in compare.markdown_header(criteria)]
-        rows = [[_inline(c) for c in compare.markdown_cells(criteria, row)]
-                for row in compare.table_rows(doc)]
+        titles, cells, zero = compare.markdown_table({**doc, "criteria": list(doc.get("criteria") or [])})
+        header = [_inline(h) for h in titles]
+        rows = [[_inline(c) for c in row] for row in cells]
         margins = "".join(f"<li>{_inline(compare.robustness_text(d))}</li>" for d in designs)
-        return head + [_table(header, rows), _h3("Robustness margin"), f"<ul>{margins}</ul>"]
+        note = [_p(compare.ZERO_MOMENTS_NOTE)] if zero else []
+        return head + [_table(header, rows), *note, _h3("Robustness margin"), f"<ul>{margins}</ul>"]
     table = folder / "comparison.csv"
     if _regular(table):
         return head + [_csv_table(table)]

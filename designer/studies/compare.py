@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from designer.model.metrics import moment_magnitude
+from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
@@ -488,6 +488,32 @@ def markdown_cells(criteria: list[str], row: dict) -> list[str]:
               _num(row["permissible_excursion_min_deg"], ".3f")]
     return cells
 
+MOMENT_COLUMNS = ("peak core moment (N m)", "RMS core moment (N m)")
+"""The markdown table's core-moment columns, left out when every run's
+moment is zero or not modelled (:func:`markdown_table`)."""
+
+ZERO_MOMENTS_NOTE = ("The mechanism's moment on the core is zero (side thrusters) or not "
+                     "modelled (black box) in every run: its columns are left out.")
+
+
+def markdown_table(document: dict) -> tuple[list[str], list[list[str]], bool]:
+    """Header and text cells of the markdown table, and whether the
+    core-moment columns were left out: they are when no run puts a moment
+    above :data:`~designer.model.metrics.ZERO_MOMENT` on the core (no
+    columns of zeros)."""
+    crit = document["criteria"]
+    rows = table_rows(document)
+    header = markdown_header(crit)
+    cells = [markdown_cells(crit, row) for row in rows]
+    zero = all(row["core_moment_peak_Nm"] is None or row["core_moment_peak_Nm"] < ZERO_MOMENT
+               for row in rows)
+    if zero:
+        keep = [i for i, h in enumerate(header) if h not in MOMENT_COLUMNS]
+        header = [header[i] for i in keep]
+        cells = [[c[i] for i in keep] for c in cells]
+    return header, cells, zero
+
+
 def robustness_text(design: dict) -> str:
     """One line: a design's robustness margin and where its worst case is."""
     r = design["robustness"]
@@ -498,15 +524,14 @@ def robustness_text(design: dict) -> str:
 def comparison_markdown(document: dict) -> str:
     """``comparison.md``: a GitHub pipe table (one header row) of every
     design x scenario, then one robustness line per design."""
-    crit = document["criteria"]
-    header = markdown_header(crit)
+    header, cells, zero = markdown_table(document)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for row in table_rows(document):
-        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in markdown_cells(crit, row))
-                     + " |")
+    for row in cells:
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |")
     note = ("Minimum clearances over the separating strap-ons and the window; outcome and "
             "first contact against each design's own margin (docs/conventions.md §5); "
-            f"{MISSING}: the design does not have the quantity.")
+            f"{MISSING}: the design does not have the quantity."
+            + (" " + ZERO_MOMENTS_NOTE if zero else ""))
     title = ("Robustness margin (worst minimum clearance over the design's scenarios and "
              "criteria, minus its margin):")
     lines += ["", note, "", title, ""]

@@ -3,6 +3,7 @@ robustness, the files and the command line."""
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
@@ -243,6 +244,14 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
     assert len(widths) == 1  # one header row, every row as wide
     assert len(table) == 2 + 6
     assert comparison.MISSING in next(r for r in table if "config-a-black-box" in r)
+    # thrusters (0), a black box (not modelled), a symmetric spring ring (1e-13 N m): no
+    # columns of zero moments, and the note says why
+    assert "peak core moment" not in table[0] and comparison.ZERO_MOMENTS_NOTE in md
+    moved = copy.deepcopy(doc)  # the module's fixture stays as computed
+    next(d for d in moved["designs"] if d["name"] == "config-a-springs")["scenarios"][0]["core_moment"]["peak"] = 5.0
+    header, cells, zero = comparison.markdown_table(moved)
+    assert not zero and "peak core moment (N m)" in header
+    assert {len(c) for c in cells} == {len(header)}
 
 
 # --------------------------------------------------------------------------
