@@ -39,6 +39,7 @@ from pathlib import Path
 import jinja2
 import markupsafe
 
+from designer.model.metrics import ZERO_FORCE, ZERO_MOMENT
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.units import path_text
 from designer.results.files import TIMING_FILE, atomic_write_text, merge_timings
@@ -201,6 +202,13 @@ def _given(value, spec: str) -> str | None:
     """``value`` formatted with ``spec`` if it is a number, else None
     (skipped by :func:`_kv_table`)."""
     return _fmt(value, spec) if _is_number(value) else None
+
+def _zero_or(value, zero: float):
+    """A magnitude below ``zero`` (rounding noise of a symmetric ring, or
+    none at all) as the word "zero", else the value."""
+    if _is_number(value) and abs(value) < zero:
+        return f"zero (below {zero:.0e})".replace("e-0", "e-")
+    return value
 
 def _kv_table(pairs: list[tuple[str, object]]) -> str:
     """A two-column table of (quantity with unit, value); None values skipped."""
@@ -412,8 +420,10 @@ def _core_table(doc: dict) -> str:
     core = doc.get("core") or {}
     integ = doc.get("integration") or {}
     table = _kv_table([
-        ("peak mechanism moment on the core (N m)", core.get("peak_disturbance_moment_magnitude")),
-        ("peak mechanism force on the core (N)", core.get("peak_disturbance_force_magnitude")),
+        ("peak mechanism moment on the core (N m)",
+         _zero_or(core.get("peak_disturbance_moment_magnitude"), ZERO_MOMENT)),
+        ("peak mechanism force on the core (N)",
+         _zero_or(core.get("peak_disturbance_force_magnitude"), ZERO_FORCE)),
         ("least permissible core excursion (deg)", core.get("permissible_excursion_min_deg")),
         ("least permissible core excursion at t (s)",
          _given(core.get("permissible_excursion_min_time"), ".4f")),
@@ -480,7 +490,7 @@ def _design_scenarios_table(doc: dict) -> str:
     for c in crits:
         headers += [f"{c} NLP (m)", f"{c} re-simulated (m)"]
     # a thruster design's moment on the core is zero in every scenario: no column of zeros
-    moment = any(_is_number(s.get("peak_core_moment_sim")) and s["peak_core_moment_sim"] != 0
+    moment = any(_is_number(s.get("peak_core_moment_sim")) and s["peak_core_moment_sim"] >= ZERO_MOMENT
                  for s in scenarios)
     headers += ["margin kept"] + (["peak core moment (N m)"] if moment else [])
     rows = []
@@ -730,7 +740,7 @@ def _core_moment_table(doc: dict) -> str:
     peak = doc.get("core_moment_peak")
     if not isinstance(peak, dict):
         return ""
-    if peak.get("max") == 0:  # thrusters: no moment on the core in any sample
+    if _is_number(peak.get("max")) and peak["max"] < ZERO_MOMENT:  # thrusters: none on the core
         return _p("The mechanism's moment on the core is zero in every sample.")
     rows = [["mean", _fmt(peak.get("mean"), ".4g")], ["standard deviation", _fmt(peak.get("std"), ".4g")]]
     rows = [r for r in rows if r[1] != "—"]

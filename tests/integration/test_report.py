@@ -331,3 +331,13 @@ def test_rates_per_second_and_no_column_of_zero_moments(tmp_path):
     assert "peak core moment" not in scenarios
     assert "zero in every scenario" in scenarios
     assert "strapons.thrust.magnitude = 35 kN" in scenarios
+
+
+def test_rounding_noise_on_the_core_reads_zero(tmp_path):
+    """A symmetric ring's 1e-13 N m on the core reads "zero", a real moment its number."""
+    doc = {"problem": "p", "outcome": "clear", "criteria": ["zone"], "margin": 0.0, "strapons": [],
+           "core": {"peak_disturbance_moment_magnitude": 1.4e-13, "peak_disturbance_force_magnitude": 4100.0}}
+    (tmp_path / "summary.json").write_text(json.dumps(doc))
+    text = _parse(designer.report(tmp_path)).plain
+    assert "peak mechanism moment on the core (N m) zero (below 1e-6)" in text
+    assert "1.4e-13" not in text and "4100" in text
