@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 
 from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.plots.figure import legend_outside, show_or_save
+from designer.problem import units
 from designer.problem.paths import get_path, problem_data
 from designer.problem.scenarios import label
 
@@ -65,10 +66,12 @@ def plot_design_variables(result, *, filename=None):
         ax.plot([0, 1], [i, i], color="0.8", lw=6)
         ax.plot((st - lo) / (hi - lo), i, "o", color="0.5", label="start" if i == 0 else None)
         ax.plot((opt - lo) / (hi - lo), i, "D", color="C3", label="optimum" if i == 0 else None)
-        ax.annotate(f"{opt:.5g}  [{lo:g}, {hi:g}]", ((opt - lo) / (hi - lo), i),
+        u = units.unit(path)
+        ax.annotate(f"{opt:.5g}" + (f" {u}" if u else "") + f"  [{lo:g}, {hi:g}]",
+                    ((opt - lo) / (hi - lo), i),
                     textcoords="offset points", xytext=(0, 8), fontsize=7, ha="center")
     ax.set_yticks(range(len(paths)))
-    ax.set_yticklabels(paths, fontsize=8)
+    ax.set_yticklabels([units.path_text(p) for p in paths], fontsize=8)
     ax.set_xlim(-0.05, 1.05)
     ax.set_ylim(-0.7, len(paths) - 0.3)
     ax.set_xlabel("Position within bounds (0 = lower, 1 = upper)")
