@@ -3,6 +3,7 @@ robustness, the files and the command line."""
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
@@ -232,7 +233,7 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
     rows = list(csv.DictReader(comparison.comparison_csv(doc).splitlines()))
     assert len(rows) == 6
     by = {(r["design"], r["scenario"]): r for r in rows}
-    assert by["config-a-thruster-design", "thrust.magnitude = 0"]["min_clearance_tips_m"] == ""
+    assert by["config-a-thruster-design", "strapons.thrust.magnitude = 0 N"]["min_clearance_tips_m"] == ""
     assert by["config-a-black-box", "nominal"]["core_moment_peak_Nm"] == ""
     assert by["config-a-springs", "nominal"]["impulse_Ns"] == ""
     assert float(by["config-a-springs", "nominal"]["spring_energy_J"]) == pytest.approx(1000.0)
@@ -243,6 +244,14 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
     assert len(widths) == 1  # one header row, every row as wide
     assert len(table) == 2 + 6
     assert comparison.MISSING in next(r for r in table if "config-a-black-box" in r)
+    # thrusters (0), a black box (not modelled), a symmetric spring ring (1e-13 N m): no
+    # columns of zero moments, and the note says why
+    assert "peak core moment" not in table[0] and comparison.ZERO_MOMENTS_NOTE in md
+    moved = copy.deepcopy(doc)  # the module's fixture stays as computed
+    next(d for d in moved["designs"] if d["name"] == "config-a-springs")["scenarios"][0]["core_moment"]["peak"] = 5.0
+    header, cells, zero = comparison.markdown_table(moved)
+    assert not zero and "peak core moment (N m)" in header
+    assert {len(c) for c in cells} == {len(header)}
 
 
 # --------------------------------------------------------------------------
@@ -251,7 +260,9 @@ def test_missing_criteria_and_quantities_are_missing(mixed):
 
 def test_cli_compare_writes_the_files(tmp_path, capsys):
     """``designer compare`` exits 0 and writes the CSV, markdown, JSON and
-    both figures; case 2's first contact is the earliest of its strap-ons'."""
+    the clearance figure, and no core-moment figure of zeros (side thrusters
+    put no moment on the core, a black box's is not modelled); case 2's
+    first contact is the earliest of its strap-ons'."""
     from designer.cli import main
 
     out = tmp_path / "cmp"
@@ -260,8 +271,8 @@ def test_cli_compare_writes_the_files(tmp_path, capsys):
     assert f"written to {out}/" in capsys.readouterr().out
     for name in ("comparison.csv", "comparison.md", "comparison.json"):
         assert (out / name).stat().st_size > 0
-    for name in ("comparison_clearance.png", "comparison_core_moment.png"):
-        assert_figure(out / name)
+    assert_figure(out / "comparison_clearance.png")
+    assert not (out / "comparison_core_moment.png").exists()
     doc = json.loads((out / "comparison.json").read_text())
     contact = doc["designs"][0]["scenarios"][0]["contact"]
     s = designer.simulate(designer.load_problem(files[0])).summary

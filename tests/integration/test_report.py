@@ -176,7 +176,8 @@ def test_design(tmp_path, copy):
     doc = json.loads((folder / "design.json").read_text())
     page = _parse(designer.report(folder))
     _self_contained(page)
-    assert len(page.images) == 4
+    assert len(page.images) == 3  # no core-moment figure: side thrusters put none on the core
+    assert not (folder / "design_core_moment.png").exists()
     text = page.plain
     assert "OPTIMAL, verified by simulation" in text
     assert f"total_impulse (worst scenario) = {doc['objective']['value']:.6g} N s" in text
@@ -308,3 +309,35 @@ def test_design_with_reliability(tmp_path, copy):
     text = _parse(designer.report(folder)).plain
     assert "P(contact) <= 0.00135 at 90 % confidence: CERTIFIED by 5 contacts in 20000 fresh samples" in text
     assert "price of reliability" in text and "24882.2" in text and "0.0154" in text
+
+
+def test_rates_per_second_and_no_column_of_zero_moments(tmp_path):
+    """The Monte Carlo run's rate reads "samples per second" (not "samples
+    per s (s)"); a thruster design's scenario table has no peak core moment
+    column (zero in every scenario) but says so, and labels its scenarios by
+    the whole key path with the unit."""
+    bundled = Path(__file__).resolve().parents[2] / "results"
+    doc = json.loads((bundled / "config-a-thruster-montecarlo" / "montecarlo.json").read_text())
+    doc["timing_s"] = {"total": 10.0, "samples_per_s": 2000.0}  # run times live in timing.json
+    folder = tmp_path / "mc"
+    folder.mkdir()
+    (folder / "montecarlo.json").write_text(json.dumps(doc))
+    page = designer.report(folder).read_text()
+    assert "samples per second" in page and "samples per s (s)" not in page
+    assert "time: total (s)" in page
+    page = designer.report(bundled / "config-a-thruster-design", out=tmp_path / "d.html").read_text()
+    scenarios = page[page.index("Scenarios: least clearance of the optimum"):]
+    scenarios = scenarios[:scenarios.index("</table>") + 200]
+    assert "peak core moment" not in scenarios
+    assert "zero in every scenario" in scenarios
+    assert "strapons.thrust.magnitude = 35 kN" in scenarios
+
+
+def test_rounding_noise_on_the_core_reads_zero(tmp_path):
+    """A symmetric ring's 1e-13 N m on the core reads "zero", a real moment its number."""
+    doc = {"problem": "p", "outcome": "clear", "criteria": ["zone"], "margin": 0.0, "strapons": [],
+           "core": {"peak_disturbance_moment_magnitude": 1.4e-13, "peak_disturbance_force_magnitude": 4100.0}}
+    (tmp_path / "summary.json").write_text(json.dumps(doc))
+    text = _parse(designer.report(tmp_path)).plain
+    assert "peak mechanism moment on the core (N m) zero (below 1e-6)" in text
+    assert "1.4e-13" not in text and "4100" in text
