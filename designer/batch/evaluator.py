@@ -77,7 +77,7 @@ from designer.model.symmetry import Reduction, whole_ring
 from designer.native.compile import native_function
 from designer.native.driver import NativeMap
 from designer.native.driver import _library as _native_driver
-from designer.simulation.trajectory import compiled_model, schedule, time_modes
+from designer.simulation.trajectory import compiled_model, event_time, schedule, time_modes
 
 MIN_SAMPLES = 4
 """Least clearance samples per RK4 step (at s = 0, 1/4, 1/2, 3/4 of the step)."""
@@ -495,13 +495,67 @@ class BatchEvaluator:
             uniq, inverse = np.unique(P[:, cols], axis=0, return_inverse=True)
             inverse = np.asarray(inverse).reshape(-1)
         by_key: dict = {}
+        if len(uniq) > 1 and self.model.mechanism != "black_box":
+            # every case its own schedule (dispersed delays): one plan per
+            # order of the event times, the boundaries of each case by numpy
+            for key, rows, bounds in self._ordered_plans(P):
+                by_key.setdefault(key, []).append((rows, bounds))
+            uniq = uniq[:0]
         for u in range(len(uniq)):
             rows = np.nonzero(inverse == u)[0]
             key, bounds, _ = self._time_plan(P[rows[0]])
             by_key.setdefault(key, []).append((rows, bounds))
         return [_Group(key, np.concatenate([r for r, _ in items]),
-                       np.vstack([np.tile(b, (len(r), 1)) for r, b in items]))
+                       np.vstack([b if b.ndim == 2 else np.tile(b, (len(r), 1)) for r, b in items]))
                 for key, items in by_key.items()]
+
+    def _ordered_plans(self, P):
+        """(key, rows, boundaries (rows, segments + 1)) of the cases ``P``,
+        the time events of every case at once: the candidate times of
+        :meth:`_time_plan` (0, the breakpoints in [0, end], the end),
+        computed by the same sums and rounded alike, then grouped by their
+        order, ties and range. Cases of one group pass the same events in
+        the same order, so they share the segments (planned on the first
+        case); each gets its own boundaries. (Black boxes, whose duration
+        decides whether they are impulsive, are planned case by case.)"""
+        m = self.model
+        PT = P.T
+        release = [np.asarray(event_time(m, PT, ("release", j, None)), dtype=float)
+                   for j in m.separating]
+        duration = PT[m.index["problem.duration"]]
+        end = np.max(np.stack(release), axis=0) + duration if release else duration.copy()
+        points = list(release)
+        for j in m.separating:
+            for k in range(len(m.thrusters)):
+                points += [event_time(m, PT, ("ignition", j, k)), event_time(m, PT, ("cutoff", j, k))]
+        points += [event_time(m, PT, ("table", None, k)) for k in range(m.n_table)]
+        bp = np.stack([np.broadcast_to(np.asarray(t, dtype=float), end.shape) for t in points], axis=1) \
+            if points else np.zeros((len(P), 0))
+        cand = np.round(np.column_stack([np.zeros(len(P)), bp, end]), 12)
+        # 0: on the grid; 1: a breakpoint before 0, 2: after the end (not on it)
+        where = np.zeros(cand.shape, dtype=np.int8)
+        where[:, 1:-1][bp < 0] = 1
+        where[:, 1:-1][bp > end[:, None]] = 2
+        where[cand > (end + _MERGE)[:, None]] = 2
+        on = np.where(where == 0, cand, np.inf)
+        order = np.argsort(on, axis=1, kind="stable")
+        ranked = np.take_along_axis(on, order, axis=1)
+        new = np.ones(ranked.shape, dtype=bool)
+        new[:, 1:] = ranked[:, 1:] != ranked[:, :-1]
+        keep = new & np.isfinite(ranked)
+        signature = np.column_stack([order, where, keep]).astype(np.int64)
+        uniq, inverse = np.unique(signature, axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).reshape(-1)
+        for u in range(len(uniq)):
+            rows = np.nonzero(inverse == u)[0]
+            key, bounds, _ = self._time_plan(P[rows[0]])
+            grid = ranked[rows][:, keep[rows[0]]]
+            if grid.shape[1] != len(bounds) or not np.array_equal(grid[0], bounds):
+                for r in rows:  # not the plan's grid after all (never seen): case by case
+                    k_r, b_r, _ = self._time_plan(P[r])
+                    yield k_r, np.array([r]), b_r[None, :]
+                continue
+            yield key, rows, grid
 
     def _dynamic_groups(self, groups) -> list[_Group]:
         """Spring contact from the state in every segment after a release."""
