@@ -53,10 +53,17 @@ CLOSE_ENOUGH = 0.3
 ends the loop (closer would cost more iterations than it saves)."""
 SAME_MODE = 0.9
 """Failure directions closer than this cosine are one failure mode."""
+PRUNE_SLACK = 0.01
+"""m: a design-point scenario whose re-simulated clearance exceeds the
+design margin by more than this leaves the next NLP (inactive there, it
+only adds to the build; a sampled failure in its direction brings it back)."""
 LOOP_SAMPLE_FACTOR = 3
 MIN_LOOP_SAMPLES = 4096
 """Samples of the loop's assessments: three times the zero-failure count,
 at least 4096 (the certificate takes the full count)."""
+
+MIN_SLOPE = 0.5
+"""Least slope of the measured reliability index in β that the loop's step assumes."""
 
 CERTIFICATE_SEED_OFFSET = 1_000_003
 """Added to the loop's seed for the certificate's sample stream (a prime:
@@ -158,6 +165,22 @@ def with_scenarios(problem, rows: list[dict]):
     return problem_from_dict(data, source=problem.source)
 
 
+def beta_step(steps: list[tuple[float, float]], beta_aim: float) -> float:
+    """The change of β for the next iteration from ``steps``, the (β,
+    measured index) pairs so far: the index's shortfall from the aim
+    divided by the slope of the measured index in β, a secant of the last
+    two pairs kept in [:data:`MIN_SLOPE`, 1] (1 with one pair). Design
+    points cover only part of the failure domain, so the index measured
+    grows more slowly than β (the slope 1 of a linear limit state is the
+    most it can be); the floor keeps a noisy secant from a wild step."""
+    beta, measured = steps[-1]
+    slope = 1.0
+    if len(steps) >= 2 and steps[-1][0] != steps[-2][0]:
+        slope = (steps[-1][1] - steps[-2][1]) / (steps[-1][0] - steps[-2][0])
+        slope = min(max(slope, MIN_SLOPE), 1.0)
+    return (beta_aim - measured) / slope
+
+
 @dataclass
 class ReliableDesign:
     """A reliability-based design: the last design solved, its history and
@@ -206,15 +229,24 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     start = time.perf_counter()
     history: list[dict] = []
     directions: list[np.ndarray] = []
+    steps: list[tuple[float, float]] = []  # (beta, index measured) of each design-point iteration
+    in_nlp: list[bool] = []  # per direction: whether its design point is a scenario of the next NLP
     robust: DesignResult | None = None  # the scenario-robust design (no design-point scenario)
     best: tuple[float, DesignResult, Assessment] | None = None  # the least costly certified design
     result: DesignResult | None = None
+    warm: dict | None = None  # the last verified optimum (variable name -> value)
     for iteration in range(req.max_iterations):
-        points = [design_point(spec, d, beta, chosen) for d in directions]
+        used = [i for i, on in enumerate(in_nlp) if on]
+        points = [design_point(spec, directions[i], beta, chosen) for i in used]
         current = with_scenarios(problem, points) if points else problem
         say(f"reliability iteration {iteration + 1}: {len(points)} design-point scenario(s), beta {beta:.4g}")
-        result = solve(current, verbose=verbose, progress=progress)
+        # from the last verified optimum: its simulation gives phases and a
+        # guess near the new optimum (the problem's own start for the first)
+        result = solve(current, verbose=verbose, progress=progress, start=warm)
         s = result.summary
+        if warm is not None:
+            s["start"] = {"method": "the previous reliability iteration's optimum, simulated",
+                          "values": dict(warm)}
         entry = {"iteration": iteration + 1, "beta": beta if points else None,
                  "design_points": points, "status": s["status"], "verified": s["verified"],
                  "objective": s["objective"]["value"], "variables": s["variables"]}
@@ -224,10 +256,11 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
         if s["status"] != "optimal" or not s["verified"]:
             entry["note"] = "no verified optimum over these scenarios"
             break
+        warm = dict(s["variables"])
         say(f"Monte Carlo of the optimum: {n_loop} samples")
         a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers)
         entry.update(a.describe())
-        if a.upper_bound <= req.max_probability:
+        if a.estimate <= req.max_probability:  # plausible: the certificate decides
             say(f"certificate: {n} fresh samples")
             cert = assess(result.optimum, req, n, spec.seed + CERTIFICATE_SEED_OFFSET, workers)
             entry["certificate"] = cert.describe()
@@ -237,12 +270,25 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
                 if cert.estimate >= CLOSE_ENOUGH * AIM * req.max_probability or not directions:
                     break  # at the aim (or the robust design already holds)
             a = cert if cert.upper_bound > req.max_probability else a
+        # design points with room to spare leave the next NLP (each scenario
+        # adds to its build); a failure in their direction brings them back
+        base = len(s["scenarios"]) - len(points)
+        for i, sc in zip(used, s["scenarios"][base:]):
+            slack = min(sc["min_clearance_sim"].values()) - s["margin"]
+            in_nlp[i] = slack <= PRUNE_SLACK
+        entry["design_points_kept"] = [in_nlp[i] for i in used]
         direction = failure_direction(spec, a, req.margin)
-        if direction is not None and all(float(direction @ d) < SAME_MODE for d in directions):
-            directions.append(direction)
+        if direction is not None:
+            near = [i for i, d in enumerate(directions) if float(direction @ d) >= SAME_MODE]
+            if not near:
+                directions.append(direction)
+                in_nlp.append(True)
+            elif not any(in_nlp[i] for i in near):
+                in_nlp[near[0]] = True  # a known mode fails again: back into the NLP
         if len(directions) and points:
             measured = float(special.ndtri(1.0 - max(a.estimate, 0.5 / a.samples)))
-            beta = max(beta + (beta_aim - measured), 0.0)
+            steps.append((beta, measured))
+            beta = max(beta + beta_step(steps, beta_aim), 0.0)
     certified = best is not None
     certificate: Assessment | None = None
     if best is not None:
