@@ -104,7 +104,8 @@ def _parser() -> argparse.ArgumentParser:
     sol.add_argument("--multistart", type=_count(0, 64), default=None, metavar="N",
                      help="also N seeded Latin-hypercube starts in the bounds (overrides [design] multistart)")
     sol.add_argument("--workers", type=_count(1, 64), default=1, metavar="K",
-                     help="processes for the multistart's solves (the result does not depend on K)")
+                     help="processes for the multistart's solves, or with [design.reliability] Dask "
+                          "workers of its Monte Carlo runs (the result does not depend on K)")
 
     env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
                                           "verified tolerance box and ellipse)")
@@ -279,7 +280,8 @@ def _solve_reliable(problem, args, out: Path) -> int:
     from designer.studies.reliability import reliability_lines, reliable_solve
 
     result = reliable_solve(problem, verbose=args.verbose,
-                            progress=None if args.no_progress else _stage_printer())
+                            progress=None if args.no_progress else _stage_printer(),
+                            workers=args.workers if args.workers > 1 else None)
     _save_and_report(result, result.summary, args, out, _print_design)
     if not args.json:
         print("\n".join(reliability_lines(result.summary)))

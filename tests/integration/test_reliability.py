@@ -148,3 +148,22 @@ def test_requirement_out_of_reach_exits_1_with_the_best_bound(tmp_path, capsys):
     rel = json.loads((tmp_path / "out" / "design.json").read_text())["reliability"]
     assert rel["certified"] is False and rel["certificate"] is None
     assert rel["best_upper_bound"] > 0.2
+
+
+def test_loop_is_reproducible_from_its_seed_on_any_number_of_workers(monkeypatch):
+    """The loop and its certificate give the same designs, counts and
+    bounds in this process and on a local Dask cluster of 1 or 2 workers
+    (blocks of 512 samples, so that two workers share each run)."""
+    import functools
+
+    monkeypatch.setattr(reliability, "montecarlo", functools.partial(montecarlo, block=512))
+    data = _reliability_problem(samples=1500)  # three designs, two certificates
+    runs = []
+    for workers in (None, 1, 2):
+        rel = reliability.reliable_solve(problem_from_dict(copy.deepcopy(data), source="x.toml"),
+                                         workers=workers).summary["reliability"]
+        rel.pop("wall_time_s")
+        runs.append(rel)
+    assert runs[0]["certified"] and runs[0]["certificate"]["samples"] == 1500
+    assert runs[1] == runs[0]
+    assert runs[2] == runs[0]
