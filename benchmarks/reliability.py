@@ -18,6 +18,7 @@ of each solve's verification. Run: ``python benchmarks/reliability.py``.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -33,6 +34,7 @@ from designer.studies.rare_events import rare_event  # noqa: E402
 
 PROBLEMS = HERE.parent / "problems"
 STEP = 0.005  # m, the baseline's margin step
+TARGET_S = 30.0  # s, the bound on designer's whole reliability solve, certificate included
 
 
 def _designer():
@@ -41,8 +43,9 @@ def _designer():
     result = reliability.reliable_solve(problem)
     wall = time.perf_counter() - start
     rel = result.summary["reliability"]
-    seps = sum(h.get("samples", 0) + len(h.get("design_points", [])) + 3 for h in rel["history"])
-    seps += rel["certificate"]["samples"] if rel["certificate"] else 0
+    # every iteration's Monte Carlo and certificate (when run), and its verification
+    seps = sum(h.get("samples", 0) + (h.get("certificate") or {}).get("samples", 0)
+               + len(h.get("design_points", [])) + 3 for h in rel["history"])
     return {"objective": result.summary["objective"]["value"], "certified": rel["certified"],
             "bound": rel["certificate"]["upper_bound"] if rel["certificate"] else rel["best_upper_bound"],
             "separations": seps, "wall_s": wall, "designs": len(rel["history"])}
@@ -85,6 +88,11 @@ def main() -> None:
         bound = f"{r['bound']:.3g}" if r["bound"] is not None else "-"
         print(f"  {name:<28} {str(r['certified']):>9} {obj:>14} {bound:>10} {r['designs']:>8} "
               f"{r['separations']:>12} {r['wall_s']:>8.1f}")
+    print(f"  designer: {ours['wall_s']:.1f} s, {ours['wall_s'] / TARGET_S:.2f} x the issue's "
+          f"{TARGET_S:.0f} s target ({'met' if ours['wall_s'] <= TARGET_S else 'NOT met'}), "
+          f"{ours['wall_s'] / base['wall_s']:.2f} x the baseline's time, "
+          f"{ours['separations'] / base['separations']:.2f} x its separations "
+          f"(load average {os.getloadavg()[0]:.1f} at the end)")
     if not base["certified"]:
         print(f"  baseline: no verified optimum at margin {base['last_margin']:.3f} m before the bound "
               "held (the strap-ons start 0.1 m from the core)")

@@ -10,16 +10,19 @@ index corrected by Monte Carlo:
    point of the standard normal space of the dispersions (independent
    scores u) in the failure's direction at distance β, the reliability
    index (the design variables' own dispersions are left out: the
-   optimiser sets them);
+   optimiser sets them), from the previous optimum; a design point with
+   room to spare (:data:`PRUNE_SLACK`) leaves the next NLP;
 2. run a Monte Carlo of the optimum under ``[dispersions]`` on the batch
    evaluator; the failing sample nearest the origin (largest joint
    density) gives a failure direction, a new one when it lies far from
    those known;
-3. correct β by the difference between the index aimed at and the one the
-   Monte Carlo measured, β ← β + (Φ⁻¹(1 - aim) - Φ⁻¹(1 - P̂)), and repeat.
+3. correct β by the shortfall of the index the Monte Carlo measured from
+   the one aimed at, over the slope of the one in β (:func:`beta_step`),
+   and repeat.
 
 It starts from β = Φ⁻¹(1 - P_max), the FORM index of the requirement. A
-design whose Monte Carlo upper bound holds gets an independent certificate:
+design whose Monte Carlo estimate is within the requirement gets an
+independent certificate:
 a Monte Carlo on a fresh sample stream (another seed), with at least the
 samples the requirement and confidence need with no failure
 (:func:`zero_failure_samples`), and the one-sided Clopper-Pearson bound
