@@ -213,10 +213,12 @@ class DesignNLP:
         :func:`phase_intervals` (at least 2 each, so the total can exceed it).
     verbose : bool
         Print IPOPT's iterations.
+    max_iter : int
+        IPOPT's iteration limit.
     """
 
     def __init__(self, problem, scenarios: list[dict], start: dict, intervals: int,
-                 verbose: bool = False):
+                 verbose: bool = False, max_iter: int = 3000):
         spec = problem.design
         cm = compiled_model(problem)
         model = cm.model
@@ -402,7 +404,7 @@ class DesignNLP:
                 if con is not None:
                     conditions.append((s_i, "min_excursion_deg", None, con, np.pi / 180, False))
 
-        ipopt = {"print_level": 5 if verbose else 0, "max_iter": 3000, "tol": 1e-9,
+        ipopt = {"print_level": 5 if verbose else 0, "max_iter": max_iter, "tol": 1e-9,
                  "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}

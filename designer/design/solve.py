@@ -47,6 +47,16 @@ MAX_ROUNDS = 4
 """Most continuations from a better design the certificate found."""
 MAX_REPHASES = 4
 """Most re-phasings (a transcription rebuilt from the optimum's simulation)."""
+REPHASE_ITERATIONS = 2
+"""An NLP transcribed again after the first converged one (re-phased or
+refined) may take this many times that one's iterations (at least
+:data:`MIN_REPHASE_ITERATIONS`). Its start can have events microseconds
+apart; from such a start IPOPT either converges in about as many
+iterations as the first solve or stalls (a re-phased six-strap-on
+transcription ran past 200 iterations, minutes). A stalled solve counts
+as failed, and the simulator's certificate and polish take over from the
+verified design before it."""
+MIN_REPHASE_ITERATIONS = 50
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -277,6 +287,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     certificate = None
     better = None  # a feasible design the certificate found better than the NLP's
     converged = None  # the last NLP solution that converged
+    polish_from = None  # the design the polish starts from, if not the certificate's
     rounds = 0
     while True:
         mesh.start = start
@@ -286,9 +297,17 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
             converged = sol
         if not verified:
             break
-        if better is not None and (simulated_or_exact(spec, sol, verification)
-                                   > better.best_objective):
-            break  # the re-solve did not reach the simulator's better design: polish that
+        if better is not None:
+            reached = simulated_or_exact(spec, sol, verification)
+            gain = (better.best_objective - reached) / max(abs(better.best_objective), 1e-300)
+            if gain < better.best_improvement_found:
+                # the re-solve gained less than the certificate's own step: the
+                # NLP follows the simulator instead of leading it, and the
+                # polish on the simulator alone (seconds) goes on from the
+                # better of the two designs
+                if reached < better.best_objective:
+                    polish_from = (sol.variables, reached)
+                break
         better = None
         say("certifying the optimum on the simulator (first-order check)")
         certificate = certify(problem, scenarios, sol.variables)
@@ -317,9 +336,10 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         # the NLP could not reach (or failed from) the feasible design the
         # simulator found better: polish that one on the simulator alone
         say("polishing the simulator's better design by certificates (the NLP did not reach it)")
-        values, passes = polish(problem, scenarios, better.values)
+        from_values, from_objective = polish_from or (better.values, better.best_objective)
+        values, passes = polish(problem, scenarios, from_values)
         certificate = passes[-1]
-        polished = {"start_objective": better.best_objective, "objective": certificate.objective,
+        polished = {"start_objective": from_objective, "objective": certificate.objective,
                     "rounds": len(passes),
                     "improvements": [c.best_improvement_found for c in passes],
                     "evaluations": sum(c.evaluations for c in passes),
@@ -366,6 +386,7 @@ class _Mesh:
         self.rephases = 0
         self.tried: set = set()  # mode sequences transcribed so far
         self.rephase_failed = False  # a re-phased transcription did not converge
+        self.first_iterations = 0  # IPOPT iterations of the first converged solve
         self.nlp = None
         self.refinements = 0
         self.backoff = 0.0
@@ -386,11 +407,13 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
     docstring). Appends each solve to ``history``; returns (solution,
     verification, verified)."""
     spec = problem.design
-    previous = None  # the verified solve before a re-phasing, kept should the new one fail
     while True:
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
-            mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose)
+            budget = 3000 if not mesh.first_iterations else max(
+                MIN_REPHASE_ITERATIONS, REPHASE_ITERATIONS * mesh.first_iterations)
+            mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose,
+                                 max_iter=budget)
         elif mesh.backoff or mesh.excursion_backoff:
             say(f"re-solving with the margin backed off by {mesh.backoff * 1e6:.1f} um"
                 + (f" and the excursion by {mesh.excursion_backoff:.2g} deg"
@@ -400,6 +423,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         sol = mesh.nlp.solve(warm=warm, backoff=mesh.backoff,
                              excursion_backoff=mesh.excursion_backoff)
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
+        if sol.status == "optimal" and not mesh.first_iterations:
+            mesh.first_iterations = sol.iterations
         if sol.status != "failed":
             say("verifying the optimum by simulation")
         verification = (_verify(spec_optimum(problem, sol), scenarios, spec.criteria)
@@ -416,11 +441,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
                         "margin_backoff": mesh.backoff,
                         "excursion_backoff_deg": mesh.excursion_backoff})
         if sol.status != "optimal":
-            if previous is not None:  # the re-phased NLP failed: keep the verified optimum
-                say("the re-phased NLP failed; keeping the verified optimum before it")
-                history[-1]["kept_previous"] = True
+            if mesh.rephases:
                 mesh.rephase_failed = True
-                return previous
             return sol, verification, verified
         trajs = [r.trajectory_solution for r in verification]
         changed = _sequence_changed(mesh.nlp, trajs)
@@ -431,11 +453,16 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             # meet (a phase of zero length); the certificate judges it
             history[-1]["rephase"] = "cycle: the optimum's sequence was solved before"
             changed = False
+        if changed and verified:
+            # a verified optimum whose simulation separates in another order
+            # sits where the two sequences meet (a phase shrunk to zero): the
+            # certificate on the simulator, which sees both, decides; it
+            # re-phases from its better design if it finds one
+            history[-1]["rephase"] = "deferred to the certificate (the optimum is verified)"
+            return sol, verification, verified
         if changed and mesh.rephases < MAX_REPHASES:
             # phases (and their intervals) from the optimum's own simulation
             say("the optimum's event sequence differs from the NLP's phases: re-phasing")
-            if verified:
-                previous = (sol, verification, verified)
             mesh.start, warm = sol.variables, None
             mesh.rephases += 1
             mesh.rebuild()
