@@ -40,6 +40,8 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                     extra=("--no-progress",))),
     ("six-strapon-spring-design", _run("solve", "six-strapon-spring-design", out="six-strapon-spring-design",
                                        extra=("--no-progress",))),
+    ("eight-strapon-spring-design", _run("solve", "eight-strapon-spring-design",
+                                         out="eight-strapon-spring-design", extra=("--no-progress",))),
     *[(f"config-a-example1-case{c}", _run("simulate", f"config-a-example1-case{c}",
                                           out=f"config-a-example1-case{c}")) for c in (1, 2, 3)],
     *[(name, _run("simulate", name, out=name))

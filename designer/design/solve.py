@@ -45,6 +45,12 @@ EXCURSION_TOL_DEG = 0.05
 """deg: an excursion shortfall below this is closed by a back-off too."""
 MAX_ROUNDS = 4
 """Most continuations from a better design the certificate found."""
+RESOLVE_GAIN = 0.01
+"""The NLP is solved again from the certificate's better design only when
+that design is at least 1 % better; a smaller step is finished by the
+polish on the simulator, which takes seconds where a new transcription
+takes tens of them (the eight-strap-on design: a 0.39 % step, a re-phased
+NLP that stalled for 44 s, a polish of 4 s)."""
 MAX_REPHASES = 4
 """Most re-phasings (a transcription rebuilt from the optimum's simulation)."""
 REPHASE_ITERATIONS = 2
@@ -318,7 +324,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
             f"{certificate.evaluations} simulations, {certificate.wall_time_s:.1f} s")
         if certificate.certified:
             break
-        if rounds >= MAX_ROUNDS or mesh.rephase_failed:
+        if (rounds >= MAX_ROUNDS or mesh.rephase_failed
+                or certificate.best_improvement_found < RESOLVE_GAIN):
             better = certificate  # polished on the simulator below
             break
         # the simulator found a better design: continue from it (re-phased if it must be)
