@@ -36,7 +36,7 @@ from designer.problem.scenarios import expand  # noqa: E402
 from designer.simulation.trajectory import compiled_model, integrate  # noqa: E402
 
 DESIGNS = ["config-a-thruster-design", "config-a-spring-design"]
-ALL_DESIGNS = DESIGNS + ["six-strapon-spring-design"]
+ALL_DESIGNS = DESIGNS + ["six-strapon-spring-design", "eight-strapon-spring-design"]
 PEER_BUDGET = 400
 """Evaluations (each simulates every scenario) COBYLA may spend."""
 

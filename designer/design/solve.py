@@ -45,15 +45,17 @@ EXCURSION_TOL_DEG = 0.05
 """deg: an excursion shortfall below this is closed by a back-off too."""
 MAX_ROUNDS = 4
 """Most continuations from a better design the certificate found."""
-RESOLVE_GAIN = 0.01
+RESOLVE_GAIN = 0.02
 """The NLP is solved again from the certificate's better design only when
-that design is at least 1 % better; a smaller step is finished by the
+that design is at least 2 % better; a smaller step is finished by the
 polish on the simulator, which takes seconds where a new transcription
 takes tens of them (the eight-strap-on design: a 0.39 % step, a re-phased
-NLP that stalled for 44 s, a polish of 4 s)."""
+NLP that stalled for 44 s, a polish of 4 s; the six-strap-on design: a
+1.7 % step, a re-solve of 14 s that gained 1.3 %, then the polish
+anyway)."""
 MAX_REPHASES = 4
 """Most re-phasings (a transcription rebuilt from the optimum's simulation)."""
-REPHASE_ITERATIONS = 2
+REPHASE_ITERATIONS = 1
 """An NLP transcribed again after the first converged one (re-phased or
 refined) may take this many times that one's iterations (at least
 :data:`MIN_REPHASE_ITERATIONS`). Its start can have events microseconds
@@ -62,7 +64,7 @@ iterations as the first solve or stalls (a re-phased six-strap-on
 transcription ran past 200 iterations, minutes). A stalled solve counts
 as failed, and the simulator's certificate and polish take over from the
 verified design before it."""
-MIN_REPHASE_ITERATIONS = 50
+MIN_REPHASE_ITERATIONS = 30
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -414,6 +416,7 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
     docstring). Appends each solve to ``history``; returns (solution,
     verification, verified)."""
     spec = problem.design
+    previous = None  # the verified solve before a re-phasing, kept should the new one fail
     while True:
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
@@ -450,6 +453,10 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         if sol.status != "optimal":
             if mesh.rephases:
                 mesh.rephase_failed = True
+            if previous is not None:  # the re-phased NLP failed: keep the verified optimum
+                say("the re-phased NLP failed; keeping the verified optimum before it")
+                history[-1]["kept_previous"] = True
+                return previous
             return sol, verification, verified
         trajs = [r.trajectory_solution for r in verification]
         changed = _sequence_changed(mesh.nlp, trajs)
@@ -460,16 +467,21 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             # meet (a phase of zero length); the certificate judges it
             history[-1]["rephase"] = "cycle: the optimum's sequence was solved before"
             changed = False
-        if changed and verified:
-            # a verified optimum whose simulation separates in another order
-            # sits where the two sequences meet (a phase shrunk to zero): the
-            # certificate on the simulator, which sees both, decides; it
-            # re-phases from its better design if it finds one
-            history[-1]["rephase"] = "deferred to the certificate (the optimum is verified)"
+        if changed and verified and previous is not None:
+            # re-phased once from a verified optimum, and again the optimum
+            # separates otherwise: it is chasing the meeting points of
+            # sequences (a phase shrunk to zero each time), where a new
+            # transcription starts with events microseconds apart and IPOPT
+            # stalls (the six-strap-on design's third ran 41 iterations,
+            # 38 s, without converging). The certificate on the simulator,
+            # which sees every sequence, decides from here.
+            history[-1]["rephase"] = "deferred to the certificate (re-phased once already)"
             return sol, verification, verified
         if changed and mesh.rephases < MAX_REPHASES:
             # phases (and their intervals) from the optimum's own simulation
             say("the optimum's event sequence differs from the NLP's phases: re-phasing")
+            if verified:
+                previous = (sol, verification, verified)
             mesh.start, warm = sol.variables, None
             mesh.rephases += 1
             mesh.rebuild()
