@@ -61,7 +61,7 @@ refined) may take this many times that one's iterations (at least
 :data:`MIN_REPHASE_ITERATIONS`). Its start can have events microseconds
 apart; from such a start IPOPT either converges in about as many
 iterations as the first solve or stalls (a re-phased six-strap-on
-transcription ran past 200 iterations, minutes). A stalled solve counts
+transcription ran for minutes without converging). A stalled solve counts
 as failed, and the simulator's certificate and polish take over from the
 verified design before it."""
 MIN_REPHASE_ITERATIONS = 30

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from designer.problem.reliability import Reliability
-from designer.problem.types import Criterion, Real, StrictModel, zone_only
+from designer.problem.types import Coordinate, Criterion, Moment, Rate, Real, StrictModel, zone_only
 
 OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
               "max_min_clearance")
@@ -50,9 +50,9 @@ class DesignVariable(StrictModel):
 class DesignConstraints(StrictModel):
     """``[design.constraints]``: optional constraints beyond clearance."""
 
-    final_radial_gap: Real | None = None   # m, surface gap to the core at the window's end
-    max_final_rate: Annotated[Real, Field(gt=0)] | None = None  # rad/s, each body rate at the end
-    max_core_moment: Annotated[Real, Field(gt=0)] | None = None  # N m, mechanism moment on the core
+    final_radial_gap: Coordinate | None = None   # m, surface gap to the core at the window's end
+    max_final_rate: Annotated[Rate, Field(gt=0)] | None = None  # rad/s, each body rate at the end
+    max_core_moment: Annotated[Moment, Field(gt=0)] | None = None  # N m, mechanism moment on the core
     min_excursion_deg: Annotated[Real, Field(gt=0, lt=90)] | None = None  # deg, core's permissible excursion
 
 

@@ -37,6 +37,7 @@ INERTIA = Limit(1e15, "kg m^2", "a 1e7 kg body 60 m long has about 3e9 kg m^2; a
                 "stand-in 1e14 kg m^2")
 SMALLEST_INERTIA = Limit(1e-3, "kg m^2", "lighter bodies make the equations stiff")
 FORCE = Limit(1e8, "N", "the largest rocket engines give under 1e7 N")
+MOMENT = Limit(1e11, "N m", "the largest force at the largest lever")
 STIFFNESS = Limit(1e10, "N/m", "a steel rod 1 m long and 0.1 m thick is 1.6e9 N/m")
 RATE = Limit(10.0, "rad/s", "about 570 deg/s; a vehicle tumbling faster has failed")
 SPEED = Limit(1000.0, "m/s", "separation mechanisms give a few m/s")

@@ -78,6 +78,7 @@ Duration = Annotated[Positive, _within(limits.TIME)]  # s
 Mass = Annotated[Positive, _within(limits.MASS, limits.SMALLEST_MASS)]  # kg
 Force = Annotated[NonNegative, _within(limits.FORCE)]  # N
 SignedForce = Annotated[Real, _within(limits.FORCE, symmetric=True)]  # N
+Moment = Annotated[Real, _within(limits.MOMENT, symmetric=True)]  # N m
 Stiffness = Annotated[NonNegative, _within(limits.STIFFNESS)]  # N/m
 Angle = Annotated[Real, _within(limits.ANGLE, symmetric=True)]  # deg
 Rate = Annotated[Real, _within(limits.RATE, symmetric=True)]  # rad/s

@@ -82,7 +82,8 @@ def test_readme_design_table():
     its certificate's best improvement and simulation count."""
     readme = _doc("README.md")
     for name, fmt in (("config-a-thruster-design", "{:,.0f} N s"), ("config-a-spring-design", "{:.2f} N m"),
-                      ("six-strapon-spring-design", "{:.1f} N m")):  # reruns differ by 0.02 %
+                      ("six-strapon-spring-design", "{:.1f} N m"),  # reruns differ by 0.05 %
+                      ("eight-strapon-spring-design", "{:.1f} N m")):
         doc = _json(f"{name}/design.json")
         value = doc["objective"]["value_sim"] if doc["objective"].get("value_sim") else doc["objective"]["value"]
         assert fmt.format(value) in readme, (name, fmt.format(value))
@@ -102,7 +103,7 @@ def test_readme_reliability_numbers():
     assert f"{price['objective']:,.0f} N s (+{price['increase']:,.0f} N s, {price['relative']:+.1%})".replace(
         "%", " %") in readme
     assert f"{cert['failures']} contacts in {cert['samples']:,} fresh samples: P ≤ {cert['upper_bound']:.1e}" \
-        .replace("e-04", "e-4") in readme
+        .replace("e-04", "e-4").replace("e-03", "e-3") in readme
     rare = _json("config-a-thruster-rare/rare_event.json")
     assert f"P(contact) = {rare['probability']:.1e} (CoV {rare['cov']:.2f}) in {rare['separations']:,} separations" \
         .replace("e-08", "e-8") in readme

@@ -96,6 +96,8 @@ CASES = [
      ("envelope", "axes", 0, "points"), 2001, "envelope.axes", "5,000,000"),
     ("distance over a long window", _set(THRUSTERS, ("problem", "duration"), 60.0),
      ("problem", "output_step"), 0.005, "clearance.criteria", "24,000 strap-on samples"),
+    ("final gap 1e300 m", bundled("six-strapon-spring-design.toml"),
+     ("design", "constraints", "final_radial_gap"), 1e300, "design.constraints.final_radial_gap", "1000"),
     ("design intervals 1e9", bundled("config-a-spring-design.toml"),
      ("design", "transcription", "intervals"), 10 ** 9, "design.transcription.intervals", "1,000"),
     ("design bound 1e308", bundled("config-a-spring-design.toml"),
