@@ -162,7 +162,10 @@ class Evaluator:
         before, after = traj.mode[step(np.maximum(t - 1e-12, 0.0))], traj.mode[step(t)]
         out: dict = {}
         for modes in (before, after):
-            for key in {m.tobytes() for m in modes}:
+            # modes in order of first appearance: a set of bytes would order
+            # them by the process's hash seed, and the certificate's QP (its
+            # rows in this order) would round differently in every process
+            for key in dict.fromkeys(m.tobytes() for m in modes):
                 sel = np.all(modes == np.frombuffer(key, dtype=modes.dtype), axis=1)
                 out[key] = max(out.get(key, -np.inf), float(M[sel].max()))
         return out

@@ -10,12 +10,17 @@ the level: a level above it is feasible and improvable.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 from scipy.optimize import brentq
 
 import designer
 from designer.design.certificate import IMPROVEMENT, certify, polish
 from tests.integration.test_design import MARGIN, _min_zone, one_variable
+
+PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
 
 PATH = "mechanism.thrusters.1.thrust"
 BURN = 1.5  # s, both thrusters burn over the whole window
@@ -67,3 +72,36 @@ def test_solved_optimum_is_certified(threshold):
     assert opt["certified"] and opt["best_improvement_found"] <= IMPROVEMENT
     assert opt["evaluations"] > 0 and "simulator" in opt["method"]
     assert s["variables"][PATH] == pytest.approx(threshold, abs=1.0)
+
+
+_PIECES_SCRIPT = """
+import json, sys
+import designer
+from designer.design.evaluate import Evaluator
+from designer.problem.scenarios import expand
+p = designer.load_problem(sys.argv[1])
+e = Evaluator(p, expand(p)).evaluate({v.name: v.upper for v in p.design.variables})
+print(json.dumps([[s, k.hex() if isinstance(k, bytes) else k] for s, k in e.pieces]))
+"""
+
+
+def test_objective_pieces_do_not_depend_on_the_hash_seed():
+    """The certificate's QP takes the objective's pieces (the peak moment per
+    mode) in the order the evaluator lists them; that order must not come
+    from a set of bytes, whose iteration order is Python's per-process hash
+    seed: it made the six-strap-on polish end 0.05 % apart from run to run.
+    Two processes with different seeds list the same pieces in the same
+    order."""
+    import os
+    import subprocess
+    import sys
+
+    problem = str(PROBLEMS / "config-a-spring-design.toml")
+    out = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        run = subprocess.run([sys.executable, "-c", _PIECES_SCRIPT, problem], env=env,
+                             capture_output=True, text=True, check=True)
+        out.append(run.stdout.strip().splitlines()[-1])
+    assert out[0] == out[1]
+    assert len(json.loads(out[0])) > 2  # several modes: an order to get wrong
