@@ -82,7 +82,7 @@ def test_readme_design_table():
     its certificate's best improvement and simulation count."""
     readme = _doc("README.md")
     for name, fmt in (("config-a-thruster-design", "{:,.0f} N s"), ("config-a-spring-design", "{:.2f} N m"),
-                      ("six-strapon-spring-design", "{:.1f} N m"),  # reruns differ by 0.05 %
+                      ("six-strapon-spring-design", "{:.1f} N m"),
                       ("eight-strapon-spring-design", "{:.1f} N m")):
         doc = _json(f"{name}/design.json")
         value = doc["objective"]["value_sim"] if doc["objective"].get("value_sim") else doc["objective"]["value"]
