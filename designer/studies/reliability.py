@@ -69,8 +69,11 @@ MIN_SLOPE = 0.5
 """Least slope of the measured reliability index in β that the loop's step assumes."""
 
 CERTIFICATE_SEED_OFFSET = 1_000_003
-"""Added to the loop's seed for the certificate's sample stream (a prime:
-the streams of the loop and of the certificate share no sample)."""
+"""The k-th certificate (k = 0, 1, ...) draws its samples from the stream
+of the loop's seed + (k + 1) times this (a prime: the streams of the loop
+and of the certificates share no sample). A fresh stream per attempt: a
+failed certificate's failures steer the next design, so testing that
+design on the same stream would certify it on samples that chose it."""
 
 
 def zero_failure_samples(probability: float, confidence: float) -> int:
@@ -238,6 +241,7 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     best: tuple[float, DesignResult, Assessment] | None = None  # the least costly certified design
     result: DesignResult | None = None
     warm: dict | None = None  # the last verified optimum (variable name -> value)
+    attempts = 0  # certificates run, each on its own fresh stream
     for iteration in range(req.max_iterations):
         used = [i for i, on in enumerate(in_nlp) if on]
         points = [design_point(spec, directions[i], beta, chosen) for i in used]
@@ -265,7 +269,9 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
         entry.update(a.describe())
         if a.estimate <= req.max_probability:  # plausible: the certificate decides
             say(f"certificate: {n} fresh samples")
-            cert = assess(result.optimum, req, n, spec.seed + CERTIFICATE_SEED_OFFSET, workers)
+            attempts += 1
+            cert = assess(result.optimum, req, n, spec.seed + attempts * CERTIFICATE_SEED_OFFSET,
+                          workers)
             entry["certificate"] = cert.describe()
             if cert.upper_bound <= req.max_probability:
                 if best is None or s["objective"]["value"] < best[0]:
@@ -312,6 +318,9 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
         "certificate": None if certificate is None else {
             **certificate.describe(), "certified": certified},
         "certified": certified,
+        # each on a fresh stream; the confidence holds per certificate, so with
+        # several the chance that one of them passed a design by luck adds up
+        "certificate_attempts": attempts,
         "best_upper_bound": min((h["upper_bound"] for h in last_ok), default=None),
         "importance": importance_factors(spec, directions[0]) if directions else {},
         "history": history,

@@ -90,15 +90,14 @@ def test_section_is_validated():
         assert err.value.path == "design.reliability.max_probability"
 
 
-def _probability(data: dict, thrust: float) -> float:
+def _probability(data: dict, thrust: float, seed: int) -> float:
     """P(contact) of the design at bottom thrust ``thrust`` by plain Monte
-    Carlo on the certificate's stream (zone clearance below 0)."""
+    Carlo on the stream ``seed`` (zone clearance below 0)."""
     d = copy.deepcopy(data)
     d["mechanism"]["thrusters"][1]["thrust"] = thrust
     d["clearance"]["margin"] = 0.0
     d.pop("design")
-    run = montecarlo(problem_from_dict(d, source="x.toml"), seed=11 + reliability.CERTIFICATE_SEED_OFFSET,
-                     worst=0, progress=False)
+    run = montecarlo(problem_from_dict(d, source="x.toml"), seed=seed, worst=0, progress=False)
     return float(np.mean(run.arrays["worst"] < 0.0))
 
 
@@ -113,13 +112,17 @@ def test_loop_reaches_the_threshold_of_a_monotone_design():
     rel = result.summary["reliability"]
     assert rel["certified"] and rel["certificate"]["upper_bound"] <= 0.05
     thrust = result.summary["variables"]["mechanism.thrusters.1.thrust"]
-    assert _probability(data, thrust) == pytest.approx(rel["certificate"]["estimate"], abs=1e-12)
+    # the k-th certificate draws from its own stream: the seed + k x the offset
+    seed = rel["certificate"]["seed"]
+    k, rest = divmod(seed - 11, reliability.CERTIFICATE_SEED_OFFSET)
+    assert rest == 0 and 1 <= k <= rel["certificate_attempts"]
+    assert _probability(data, thrust, seed) == pytest.approx(rel["certificate"]["estimate"], abs=1e-12)
 
     def least_thrust(p_target: float) -> float:
         lo, hi = 0.0, 20.0e3
         for _ in range(12):  # 5 N resolution
             mid = 0.5 * (lo + hi)
-            lo, hi = (lo, mid) if _probability(data, mid) <= p_target else (mid, hi)
+            lo, hi = (lo, mid) if _probability(data, mid, seed) <= p_target else (mid, hi)
         return hi
 
     floor = reliability.CLOSE_ENOUGH * reliability.AIM * 0.05
