@@ -65,3 +65,46 @@ def example1():
 
     return {c: designer.simulate(designer.load_problem(PROBLEMS / f"config-a-example1-case{c}.toml"))
             for c in (1, 2, 3)}
+
+
+def interrupted_montecarlo(problem, folder: Path, samples: int, block: int = 100) -> Path:
+    """Run a Monte Carlo with a checkpoint in ``folder`` and stop it (as a
+    Ctrl-C would) after two blocks; returns the checkpoint left behind."""
+    import designer
+
+    arrived = []
+
+    def stop_after_two(k):
+        arrived.append(k)
+        if len(arrived) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        designer.montecarlo(problem, samples=samples, block=block, worst=0, checkpoint=folder,
+                            progress=stop_after_two)
+    return folder / ".montecarlo-checkpoint.npz"
+
+
+def interrupted_envelope(problem, folder: Path, monkeypatch) -> Path:
+    """Run an envelope with a checkpoint in ``folder`` in blocks of 40 cases
+    and stop it at its third batch evaluation; returns the checkpoint path.
+    The evaluator is restored afterwards; ``BLOCK`` stays 40 for the resume."""
+    import designer
+    from designer.batch.evaluator import BatchEvaluator
+    from designer.studies import envelope as envelope_module
+
+    monkeypatch.setattr(envelope_module, "BLOCK", 40)
+    original = BatchEvaluator.evaluate
+    calls = {"n": 0}
+
+    def interrupted(self, values, **kw):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(self, values, **kw)
+
+    monkeypatch.setattr(BatchEvaluator, "evaluate", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        designer.envelope(problem, checkpoint=folder, progress=False)
+    monkeypatch.setattr(BatchEvaluator, "evaluate", original)
+    return folder / envelope_module.CHECKPOINT_NAME

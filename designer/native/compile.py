@@ -145,10 +145,7 @@ def native_function(name: str, key, build: Callable[[], ca.Function],
     f = build()
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-            gen.add(f)
-            gen.generate(tmp + os.sep)
-            source = Path(tmp, f"{name}.c").read_text()
+            source = _c_source(f, name, tmp)
             lib = cache.install(entry, _gcc(name, source, CFLAGS, tmp), what or name)
         return ca.external(name, str(lib)), lib
     except (OSError, subprocess.CalledProcessError, RuntimeError) as exc:
@@ -156,6 +153,14 @@ def native_function(name: str, key, build: Callable[[], ca.Function],
         return f, None
     finally:
         stage.done()
+
+
+def _c_source(f: ca.Function, name: str, folder: str) -> str:
+    """The C source of ``f`` as CasADi generates it into ``folder`` (``name``.c)."""
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(f)
+    gen.generate(folder + os.sep)
+    return Path(folder, f"{name}.c").read_text()
 
 
 def native_library(f: ca.Function) -> tuple[ca.Function, Path | None]:
@@ -167,10 +172,7 @@ def native_library(f: ca.Function) -> tuple[ca.Function, Path | None]:
         return f, None
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            gen = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
-            gen.add(f)
-            gen.generate(tmp + os.sep)
-            source = Path(tmp, f"{f.name()}.c").read_text()
+            source = _c_source(f, f.name(), tmp)
         lib = shared_library(f.name(), source, CFLAGS)
         return ca.external(f.name(), str(lib)), lib
     except (OSError, subprocess.CalledProcessError, RuntimeError) as exc:

@@ -16,7 +16,7 @@ from designer.batch.evaluator import BatchEvaluator
 from designer.cli import main
 from designer.results.files import split_timings
 from designer.studies import region
-from tests.conftest import assert_figure, problem_dict
+from tests.conftest import assert_figure, interrupted_envelope, problem_dict
 
 envelope_module = importlib.import_module("designer.studies.envelope")
 
@@ -124,22 +124,9 @@ def test_boundary_refinement_converges():
 def test_checkpoint_resume_is_identical(tmp_path, monkeypatch):
     data = small_example2(points=(9, 9))
     problem = designer.problem_from_dict(data)
-    monkeypatch.setattr(envelope_module, "BLOCK", 40)  # 162 cases: 5 blocks
-    calls = {"n": 0}
-    original = BatchEvaluator.evaluate
-
-    def interrupted(self, values, **kw):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, values, **kw)
-
-    monkeypatch.setattr(BatchEvaluator, "evaluate", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        designer.envelope(problem, checkpoint=tmp_path, progress=False)
-    ck = tmp_path / envelope_module.CHECKPOINT_NAME
+    ck = interrupted_envelope(problem, tmp_path, monkeypatch)  # 162 cases: 5 blocks of 40
     assert ck.exists()
-    monkeypatch.setattr(BatchEvaluator, "evaluate", original)
+    original = BatchEvaluator.evaluate
 
     sweep_calls = []
 

@@ -18,7 +18,7 @@ from designer.problem import dispersions
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data
 from designer.studies.montecarlo import clopper_pearson
-from tests.conftest import PROBLEMS, assert_figure
+from tests.conftest import PROBLEMS, assert_figure, interrupted_montecarlo
 
 MC = PROBLEMS / "config-a-thruster-montecarlo.toml"
 
@@ -217,16 +217,7 @@ def test_existing_dask_cluster_by_address():
 def test_resume_after_interruption_equals_uninterrupted(tmp_path):
     problem = designer.load_problem(MC)
     whole = designer.montecarlo(problem, samples=500, block=100, worst=0, progress=False)
-    arrived = []
-
-    def stop_after_two(k):
-        arrived.append(k)
-        if len(arrived) == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        designer.montecarlo(problem, samples=500, block=100, worst=0, checkpoint=tmp_path,
-                            progress=stop_after_two)
+    assert interrupted_montecarlo(problem, tmp_path, samples=500) == tmp_path / ".montecarlo-checkpoint.npz"
     assert (tmp_path / ".montecarlo-checkpoint.npz").exists()
     resumed = designer.montecarlo(problem, samples=500, block=100, worst=0, checkpoint=tmp_path,
                                   progress=False)

@@ -20,10 +20,9 @@ import numpy as np
 import pytest
 
 import designer
-from designer.batch.evaluator import BatchEvaluator
 from designer.studies import checkpoint as ckmod
-from designer.studies import envelope as envelope_module
 from designer.studies.checkpoint import Checkpoint, CheckpointWarning, checksum
+from tests.conftest import interrupted_envelope, interrupted_montecarlo
 from tests.integration.test_envelope import small_example2
 
 REPO = Path(__file__).resolve().parents[2]
@@ -96,18 +95,9 @@ def mc():
 
 
 def _interrupted(problem, folder: Path) -> Path:
-    arrived = []
-
-    def stop_after_two(k):
-        arrived.append(k)
-        if len(arrived) == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        designer.montecarlo(problem, samples=300, block=100, worst=0, checkpoint=folder,
-                            progress=stop_after_two)
-    assert (folder / NAME).exists()
-    return folder / NAME
+    path = interrupted_montecarlo(problem, folder, samples=300)
+    assert path.name == NAME and path.exists()
+    return path
 
 
 def _same(a: dict, b: dict) -> None:
@@ -192,21 +182,7 @@ def test_tampered_envelope_checkpoint_gives_the_true_envelope(tmp_path, monkeypa
     # the case: an edited sweep checkpoint gave a common safe
     # fraction of 0; set aside, the sweep is redone and equals a fresh one
     problem = designer.problem_from_dict(small_example2(points=(9, 9)))
-    monkeypatch.setattr(envelope_module, "BLOCK", 40)  # 162 cases: 5 blocks
-    original = BatchEvaluator.evaluate
-    calls = {"n": 0}
-
-    def interrupted(self, values, **kw):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, values, **kw)
-
-    monkeypatch.setattr(BatchEvaluator, "evaluate", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        designer.envelope(problem, checkpoint=tmp_path, progress=False)
-    monkeypatch.setattr(BatchEvaluator, "evaluate", original)
-    path = tmp_path / envelope_module.CHECKPOINT_NAME
+    path = interrupted_envelope(problem, tmp_path, monkeypatch)  # 162 cases: 5 blocks of 40
 
     def unsafe(meta, arrays):
         for k in arrays:
