@@ -10,19 +10,23 @@ its starting peak.
 
 from __future__ import annotations
 
+import ctypes
+import os
 import time
 from dataclasses import dataclass, field
+
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from designer.criteria import build_smooth, excursion
 from designer.criteria import zone as zone_criterion
-from designer.design.collocation import Scheme, transcribe_phase
+from designer.design.collocation import PhaseGrid, Scheme, transcribe_phase
 from designer.design.phases import phases_of
 from designer.design.pointwise import PointFunctions
 from designer.model.metrics import strapon_impulse, strapon_spring_energy
-from designer.model.symmetry import ring_turns
+from designer.model.symmetry import orbits, phase_reduction
 from designer.simulation.trajectory import compiled_model, event_time, integrate
 
 MUMPS_PIVTOL = 0.1
@@ -37,6 +41,29 @@ and made the spring design's convergence depend on rounding. With 0.1 the
 inertia is right and one or two factorisations per iteration suffice
 (docs/design.md, "How it is solved")."""
 
+def single_threaded_blas() -> None:
+    """Run the BLAS inside CasADi's IPOPT (its own OpenBLAS, loaded with the
+    plugin) on one thread, unless ``OPENBLAS_NUM_THREADS`` says otherwise.
+
+    MUMPS factorises the collocation KKT systems in many small fronts, on
+    which two BLAS threads on two cores spend more in handing work over
+    than they save: the six-strap-on design's first NLP took 24.2 s with
+    them and 19.8 s with one (the same 29 iterations). It also leaves the
+    other core to the Python side and to parallel solves.
+    """
+    if "OPENBLAS_NUM_THREADS" in os.environ:
+        return
+    ca.load_nlpsol("ipopt")
+    for name in ("libcasadi-tp-openblas.so.0", "libcasadi-tp-openblas.dylib", "libcasadi-tp-openblas.so"):
+        path = Path(ca.__file__).parent / name
+        if path.exists():
+            try:
+                ctypes.CDLL(str(path)).openblas_set_num_threads(1)
+            except (OSError, AttributeError):  # another BLAS build: leave it as it is
+                pass
+            return
+
+
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
           "Infeasible_Problem_Detected": "infeasible"}
 
@@ -49,6 +76,7 @@ class ScenarioGrid:
     phases: list
     traj: object  # the starting design's simulation (phases, guess, scales)
     reps: list  # strap-ons that carry the constraints (see representatives)
+    orbit: dict  # strap-on -> (representative, turn), designer.model.symmetry.orbits
     intervals: list = field(default_factory=list)  # collocation intervals per phase
     labels: list = field(default_factory=list)  # (criterion, strap-on) per clearance row
     grids: list = field(default_factory=list)
@@ -57,6 +85,7 @@ class ScenarioGrid:
     x_end: ca.MX | None = None
     t_end: ca.MX | None = None
     margin_constraints: list = field(default_factory=list)
+    reduced_states: int = 0  # state variables transcribed (copies and attached strap-ons not)
 
 @dataclass
 class NLPSolution:
@@ -89,14 +118,21 @@ def _objective_value(kind, J, M_ref):
         return -J
     return J
 
-def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = None) -> list[int]:
-    """Collocation intervals of each phase (at least 2 each).
+def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = None,
+                    others: tuple = ()) -> list[int]:
+    """Collocation intervals of each phase (at least 2 each, 1 for a phase
+    whose share rounds to none).
 
     In proportion to the phases' durations; with ``moment_ref`` [N m], in
     proportion to the length of the curve (t / window, |M| / moment_ref) of
     the core moment in the starting simulation instead, so that the phases
     in which the mechanism loads the core (a spring phase of 0.16 s beside
     1.34 s of free flight) get the points that resolve the moment's peak.
+    The moment is the largest of ``traj``'s and those of the ``others``
+    (the other scenarios' starting simulations) at each time: a symmetric
+    scenario, whose own moment is zero, is meshed where the others load the
+    core, not by time alone (which gave the six-strap-on design's nominal
+    scenario 25 of its 41 intervals in the free flight after the springs).
     """
     total = sum(ph.end - ph.start for ph in phases)
     weights = []
@@ -107,10 +143,13 @@ def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = Non
             continue
         t = np.linspace(ph.start, max(ph.end, ph.start + 1e-12), 201)
         t = np.clip(t, 0, traj.end)
-        M = traj.core_moment(t) / moment_ref
+        M = np.max([tr.core_moment(np.clip(t, 0, tr.end)) for tr in (traj, *others)], axis=0) / moment_ref
         weights.append(float(np.sum(np.hypot(np.diff(t) / total, np.diff(M)))) or dur / total)
     share = np.asarray(weights) / sum(weights)
-    return [max(2, int(np.rint(intervals * w))) for w in share]
+    # a phase whose share rounds to no interval at all (two events
+    # microseconds apart, such as the springs of equal strap-ons on either
+    # side of a weaker one letting go) gets one; the others at least two
+    return [max(1 if intervals * w < 0.5 else 2, int(np.rint(intervals * w))) for w in share]
 
 def representatives(model, p_values) -> list[int]:
     """Separating strap-ons that stand for all the others in constraints.
@@ -127,18 +166,12 @@ def representatives(model, p_values) -> list[int]:
     are not enough: when another strap-on differs (one weaker spring), the
     core drifts sideways and equal strap-ons on either side of it move
     differently (by 1.1 mm in the six-strap-on problem), so none of them
-    stands for another. The dynamics of all of them are still transcribed,
-    and the verification simulates and checks them all.
+    stands for another. Only the representatives' states are transcribed
+    (:func:`designer.model.symmetry.phase_reduction`: the copies' are
+    theirs turned), and the verification simulates and checks them all.
     """
-    rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
-    if any(rates) or model.n_table:
-        return list(model.separating)
-    turns = ring_turns(model, p_values)
-    out: list[int] = []
-    for j in model.separating:
-        if not any((j - i) % model.n in turns for i in out):
-            out.append(j)
-    return out
+    orbit = orbits(model, p_values)
+    return [j for j in model.separating if orbit[j][1] == 0]
 
 def distinct_event_times(model, p, z, events) -> list:
     """The times of a boundary's time events, each condition once.
@@ -258,7 +291,7 @@ class DesignNLP:
                        for i, path in enumerate(model.paths)]
             p_sym = ca.vertcat(*entries)
             grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
-                                      representatives(model, traj.p)))
+                                      representatives(model, traj.p), orbits(model, traj.p)))
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
         fixed = PointFunctions(fns, design_rows, len(model.paths))
@@ -266,13 +299,15 @@ class DesignNLP:
                                            or spec.constraints.max_core_moment is not None)
         for sg in grids:
             traj = sg.traj
-            sg.intervals = phase_intervals(sg.phases, traj, intervals, M_ref if moment_weighted else None)
+            sg.intervals = phase_intervals(sg.phases, traj, intervals, M_ref if moment_weighted else None,
+                                           tuple(other.traj for other in grids if other is not sg))
             x_all = traj.states(traj.samples)[0]
             x_scale = np.maximum(np.abs(x_all).max(axis=0), 1e-1)
             p_sym = sg.p
             total = sum(ph.end - ph.start for ph in sg.phases)
             # state at the first phase's start: releases at t = 0 already applied
             x = ca.DM(model.initial_state())
+            x_attached = model.initial_state()
             first = sg.phases[0].mode
             impulsive = 1.0 if model.mechanism != "black_box" or \
                 float(traj.p[model.index["mechanism.duration"]]) == 0 else 0.0
@@ -295,9 +330,17 @@ class DesignNLP:
                 def at(name, X, T, function=None, mode=mode):
                     return fixed.at(name, mode, X, T, p_sym, traj.p, function)
 
-                grid = transcribe_phase(opti, scheme, lambda X, T, at=at: at("rhs", X, T), x, t0, Tph, N,
-                                        guess=guess, span=(ph.start, dur0), x_scale=x_scale)
+                # only the core's and the released representatives' states are
+                # variables; copies and attached strap-ons follow from them
+                red = phase_reduction(model, sg.orbit, mode, x_attached)
+                kept = red.project(x_scale)
+                reduced = transcribe_phase(
+                    opti, scheme, lambda X, T, at=at, red=red: red.project(at("rhs", red.embed(X), T)),
+                    red.project(x), t0, Tph, N, guess=lambda tt, red=red: red.project(guess(tt)),
+                    span=(ph.start, dur0), x_scale=kept)
+                grid = PhaseGrid(red.embed(reduced.X), reduced.t, reduced.w, red.embed(reduced.x_end))
                 sg.grids.append(grid)
+                sg.reduced_states += reduced.X.numel()
                 G = at("smooth", grid.X, grid.t, smooth_fn)[rows, :]
                 con = ca.vec(G) >= m_par
                 opti.subject_to(con)
@@ -404,14 +447,22 @@ class DesignNLP:
                 if con is not None:
                     conditions.append((s_i, "min_excursion_deg", None, con, np.pi / 180, False))
 
+        # Acceptable after 5 iterations within 1e-6 (IPOPT's default level;
+        # its default count is 15): optimality is judged on the simulator
+        # (design.certificate, to 0.1 %), and a transcription with phases
+        # nanoseconds long (events that meet at the optimum) holds the dual
+        # infeasibility at 1e-7..1e-6 for good: the six-strap-on design's
+        # re-phased NLP reached its optimum in 20 iterations and then spent
+        # 40 more at 3e-7 without reaching 1e-9.
         ipopt = {"print_level": 5 if verbose else 0, "max_iter": max_iter, "tol": 1e-9,
-                 "acceptable_tol": 1e-7, "mu_strategy": "adaptive", "sb": "yes",
+                 "acceptable_tol": 1e-6, "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
         # Exact Hessians need second derivatives, which the expanded scalar
         # graph gives cheaply; a quasi-Newton solve needs only the Jacobian,
         # assembled point by point without expanding (design.pointwise).
         expand = spec.transcription.hessian == "exact"
+        single_threaded_blas()
         opti.solver("ipopt", {"expand": expand, "print_time": False}, ipopt)
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref

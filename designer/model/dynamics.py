@@ -117,6 +117,12 @@ class ModeLayout:
     def table_segment(self, k: int) -> int:
         return self.n_strapons * (2 + self.n_springs + self.n_thrusters) + k
 
+    def of_strapon(self, j: int) -> list[int]:
+        """Every flag of strap-on j: released, its springs' contacts, its
+        thrusters, its black box."""
+        return ([self.released(j)] + [self.contact(j, k) for k in range(self.n_springs)]
+                + [self.thruster(j, k) for k in range(self.n_thrusters)] + [self.black_box(j)])
+
 
 class SeparationModel:
     """The symbolic model of one problem's structure.
