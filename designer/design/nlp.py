@@ -14,7 +14,6 @@ import ctypes
 import os
 import time
 from dataclasses import dataclass, field
-
 from pathlib import Path
 
 import casadi as ca
