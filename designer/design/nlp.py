@@ -11,6 +11,7 @@ its starting peak.
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import time
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ and made the spring design's convergence depend on rounding. With 0.1 the
 inertia is right and one or two factorisations per iteration suffice
 (docs/design.md, "How it is solved")."""
 
+@functools.cache
 def single_threaded_blas() -> None:
     """Run the BLAS inside CasADi's IPOPT (its own OpenBLAS, loaded with the
     plugin) on one thread, unless ``OPENBLAS_NUM_THREADS`` says otherwise.
@@ -48,7 +50,8 @@ def single_threaded_blas() -> None:
     which two BLAS threads on two cores spend more in handing work over
     than they save: the six-strap-on design's first NLP took 24.2 s with
     them and 19.8 s with one (the same 29 iterations). It also leaves the
-    other core to the Python side and to parallel solves.
+    other core to the Python side and to parallel solves. Once per process
+    (loading the plugin again makes CasADi warn).
     """
     if "OPENBLAS_NUM_THREADS" in os.environ:
         return

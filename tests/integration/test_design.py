@@ -339,6 +339,29 @@ def test_moment_phases_get_the_intervals_the_moment_needs():
     assert by_moment[last] < by_time[last]
 
 
+def test_a_symmetric_scenario_is_meshed_where_the_others_load_the_core():
+    """The six-strap-on design's nominal scenario puts no moment on the core
+    (opposite pairs cancel), so by its own moment its intervals would go by
+    time: 25 of 41 into the 0.92 s of free flight after the springs. Meshed
+    by the largest moment of any scenario at each time, its free flight gets
+    what the weak-spring scenario's gets (6), and its spring phases the rest."""
+    from designer.design.nlp import phase_intervals
+    from designer.design.phases import phases_of
+    from designer.simulation.trajectory import compiled_model, integrate
+
+    problem, model, scenarios = _six_model_and_scenarios()
+    cm = compiled_model(problem)
+    nominal, weak = (integrate(cm, model.parameter_vector(v)) for v in scenarios)
+    M_ref = float(weak.core_moment(weak.nodes()).max())
+    assert float(nominal.core_moment(nominal.nodes()).max()) < 1e-6 * M_ref
+    alone = phase_intervals(phases_of(nominal), nominal, 30, M_ref)
+    meshed = phase_intervals(phases_of(nominal), nominal, 30, M_ref, others=(weak,))
+    by_weak = phase_intervals(phases_of(weak), weak, 30, M_ref)
+    assert alone[-1] == 25
+    assert meshed[-1] == by_weak[-1] == 6
+    assert sum(meshed[:-1]) > sum(alone[:-1])
+
+
 def test_moment_peak_of_the_nlp_is_the_simulated_one():
     """The spring design with its four stiffness and compression variables
     on 12 intervals: the peak core moment the NLP minimises (at its
