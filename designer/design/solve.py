@@ -324,10 +324,11 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         say(f"certificate: {'certified' if certificate.certified else 'improvable'}, best "
             f"improvement found {certificate.best_improvement_found:.3%} in "
             f"{certificate.evaluations} simulations, {certificate.wall_time_s:.1f} s")
-        if certificate.certified:
+        step = after_certificate(certificate.certified, certificate.best_improvement_found,
+                                 rounds, mesh.rephase_failed)
+        if step == "certified":
             break
-        if (rounds >= MAX_ROUNDS or mesh.rephase_failed
-                or certificate.best_improvement_found < RESOLVE_GAIN):
+        if step == "polish":
             better = certificate  # polished on the simulator below
             break
         # the simulator found a better design: continue from it (re-phased if it must be)
@@ -383,6 +384,70 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
                         scenarios, summary, text, history)
+
+
+REPHASE_NOTES = {
+    "cycle": "cycle: the optimum's sequence was solved before",
+    "defer": "deferred to the certificate (re-phased once already)",
+}
+"""What ``mesh_history[].rephase`` says when the solve does not re-phase
+although the sequence changed."""
+
+
+def rephase_step(changed: bool, seen: bool, verified: bool, rephased_from_verified: bool,
+                 rephases: int) -> str:
+    """What the solve does after an NLP whose optimum was re-simulated.
+
+    Parameters
+    ----------
+    changed : bool
+        The re-simulated optimum separates in another event sequence than
+        the NLP's phases.
+    seen : bool
+        That sequence was transcribed before in this solve.
+    verified : bool
+        The re-simulation keeps every margin.
+    rephased_from_verified : bool
+        This NLP was itself re-phased from a verified optimum.
+    rephases : int
+        Re-phasings so far.
+
+    Returns
+    -------
+    str
+        ``"keep"`` (the sequence holds, or re-phasing is spent: verify, back
+        off or refine as usual), ``"cycle"`` (back to a sequence solved
+        before: the optimum sits where the two meet, a phase of zero length,
+        and the certificate judges it), ``"defer"`` (re-phased once from a
+        verified optimum and again the optimum separates otherwise: it is
+        chasing the meeting points of sequences, where a new transcription
+        starts with events microseconds apart and IPOPT stalls — the
+        six-strap-on design's third ran 41 iterations, 38 s, without
+        converging — so the certificate on the simulator, which sees every
+        sequence, decides), or ``"rephase"`` (transcribe the optimum's own
+        sequence).
+    """
+    if not changed:
+        return "keep"
+    if seen:
+        return "cycle"
+    if verified and rephased_from_verified:
+        return "defer"
+    return "rephase" if rephases < MAX_REPHASES else "keep"
+
+
+def after_certificate(certified: bool, improvement: float, rounds: int, rephase_failed: bool) -> str:
+    """What the solve does after the certificate: ``"certified"`` (done),
+    ``"resolve"`` (solve the NLP again from the better design the
+    certificate found, re-phased if it separates otherwise) or ``"polish"``
+    (finish on the simulator alone: the step is below
+    :data:`RESOLVE_GAIN`, the continuations are spent, or a re-phased NLP
+    has failed already)."""
+    if certified:
+        return "certified"
+    if rounds >= MAX_ROUNDS or rephase_failed or improvement < RESOLVE_GAIN:
+        return "polish"
+    return "resolve"
 
 
 class _Mesh:
@@ -462,22 +527,13 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         changed = _sequence_changed(mesh.nlp, trajs)
         history[-1]["event_sequence_agrees"] = not changed
         mesh.tried.add(_sequence(mesh.nlp))
-        if changed and _sequence_of(trajs) in mesh.tried:
-            # back to a sequence already solved: the optimum sits where the two
-            # meet (a phase of zero length); the certificate judges it
-            history[-1]["rephase"] = "cycle: the optimum's sequence was solved before"
-            changed = False
-        if changed and verified and previous is not None:
-            # re-phased once from a verified optimum, and again the optimum
-            # separates otherwise: it is chasing the meeting points of
-            # sequences (a phase shrunk to zero each time), where a new
-            # transcription starts with events microseconds apart and IPOPT
-            # stalls (the six-strap-on design's third ran 41 iterations,
-            # 38 s, without converging). The certificate on the simulator,
-            # which sees every sequence, decides from here.
-            history[-1]["rephase"] = "deferred to the certificate (re-phased once already)"
+        step = rephase_step(changed, _sequence_of(trajs) in mesh.tried, verified,
+                            previous is not None, mesh.rephases)
+        if step in REPHASE_NOTES:
+            history[-1]["rephase"] = REPHASE_NOTES[step]
+        if step == "defer":
             return sol, verification, verified
-        if changed and mesh.rephases < MAX_REPHASES:
+        if step == "rephase":
             # phases (and their intervals) from the optimum's own simulation
             say("the optimum's event sequence differs from the NLP's phases: re-phasing")
             if verified:
