@@ -373,14 +373,6 @@ class DesignNLP:
                     for j in ph.boundary.releases:
                         x_end = fns[f"release_{j}"](x_end, t_end, p_sym, mode, impulsive)
                 x, t0 = x_end, t_end
-                if isinstance(t0, ca.MX) and n_ph + 1 < len(sg.phases):
-                    # the next phase's start time as a variable of its own:
-                    # as the sum of the earlier durations, every later
-                    # point's time would depend on all of them
-                    t_var = opti.variable()
-                    opti.set_initial(t_var, sg.phases[n_ph + 1].start)
-                    opti.subject_to(t_var == t0)
-                    t0 = t_var
             last_release = event_time(model, p_sym, ("release", model.separating[0], None))
             for j in model.separating[1:]:
                 last_release = ca.fmax(last_release, event_time(model, p_sym, ("release", j, None)))
