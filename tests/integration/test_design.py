@@ -253,13 +253,14 @@ def _initial_imbalance(v):
 
 
 def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
-    """The six-strap-on design's weak-spring scenario alone (84 states,
-    fifteen phases, two of them 1e-7 s long) on a coarse mesh: IPOPT
-    converges in few iterations to the optimum of the start's event
+    """The six-strap-on design's weak-spring scenario alone (84 states once
+    all are released, fifteen phases, two of them 1e-7 s long) on a coarse
+    mesh: IPOPT converges in few iterations to the optimum of the start's event
     sequence (not the real problem's: see
     test_six_strapon_spring_design_is_optimal_and_verified), whose
-    peak is the imbalance at release (mesh independent): 22 iterations,
-    about 40 s. With IPOPT's default MUMPS pivot threshold the same solve
+    peak is the imbalance at release (mesh independent): 20 iterations,
+    about 4 s (22 and 40 s before the state reduction and the phases' start
+    variables). With IPOPT's default MUMPS pivot threshold the same solve
     took 83 iterations and 6.5 minutes (about 14 factorisations per
     iteration, see nlp.MUMPS_PIVTOL). The full solve is
     test_six_strapon_spring_design_is_optimal_and_verified (slow)."""
@@ -277,14 +278,15 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
 
 @pytest.mark.slow
 def test_six_strapon_spring_design_is_optimal_and_verified():
-    """The bundled six-strap-on design (both scenarios, 30 intervals, 28,253
-    variables). The first NLP keeps the start's event sequence and stops at
-    331.5 N m, where the weak strap-on's aft spring lets go just as the third
-    pair is released; its re-simulation separates otherwise, and the
+    """The bundled six-strap-on design (both scenarios, 30 intervals on
+    Radau points, 12,386 variables). The first NLP keeps the start's event
+    sequence and stops at 331.5 N m, where the weak strap-on's aft spring
+    lets go just as the third pair is released; its re-simulation separates
+    otherwise, and the
     certificate finds feasible designs below it. The result is verified
     and certified at or below the 304 N m a derivative-free search found
     (issue 11), with every margin and the 0.5 m end gap kept in both
-    re-simulations. Some minutes."""
+    re-simulations. About 25 s."""
     r = designer.solve(designer.load_problem(PROBLEMS / f"{SIX}.toml"))
     s = r.summary
     assert s["status"] == "optimal" and s["verified"] and s["optimality"]["certified"]
