@@ -15,10 +15,9 @@ import designer
 from designer.design.phases import phases_of
 from designer.model.symmetry import orbits, phase_reduction
 from designer.simulation.trajectory import compiled_model, integrate
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, variant
 
 SIX = "six-strapon-spring-design"
-EIGHT = "eight-strapon-spring-design"
 
 
 def _simulated(name, values):
@@ -60,20 +59,23 @@ def test_simulated_states_are_embeddings_of_the_kept_ones(weak):
         assert sizes[0] == 6 + 2 * 13 and sizes[-1] == full  # 1 and 4, then every strap-on
 
 
-def test_quarter_turn_copies_are_turned_the_right_way():
-    """The eight-strap-on ring (two groups of four, released 50 ms apart) is
-    symmetric under quarter turns: strap-on 3 is strap-on 1 turned by +90
-    deg about X_C1. A half turn cannot tell +180 deg from -180 deg; here a
-    turn the wrong way would put strap-on 3 where strap-on 7 is (metres
-    off)."""
-    model, traj = _simulated(EIGHT, {})
+def test_third_turn_copies_are_turned_the_right_way():
+    """Configuration A's springs on a ring of three equal strap-ons, released
+    together, is symmetric under turns of 120 deg: strap-on 2 is strap-on 1
+    turned by +120 deg about X_C1 and strap-on 3 by +240 deg. A half turn
+    cannot tell +180 deg from -180 deg; here a turn the wrong way would put
+    strap-on 2 where strap-on 3 is (metres off). (The same model as
+    tests/physics/test_invariants.py, so no new compilation.)"""
+    cm = compiled_model(variant("config-a-springs", {"strapons.count": 3}))
+    model = cm.model
+    traj = integrate(cm, model.parameter_vector({}))
     orbit = orbits(model, traj.p)
-    assert [orbit[j] for j in range(1, 9)] == [(1, 0), (2, 0), (1, 2), (2, 2), (1, 4), (2, 4), (1, 6), (2, 6)]
+    assert [orbit[j] for j in (1, 2, 3)] == [(1, 0), (1, 1), (1, 2)]
     for ph in phases_of(traj):
         red = phase_reduction(model, orbit, ph.mode, model.initial_state())
         x = traj.states(np.linspace(ph.start, ph.end, 12)[1:-1])[0]
         assert np.abs((red.E @ red.project(x).T).T + red.c - x).max() <= 1e-12
-    assert red.size == 6 + 2 * 13
+    assert red.size == 6 + 13
 
 
 def test_copies_are_kept_when_the_mode_treats_them_otherwise():
