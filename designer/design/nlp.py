@@ -78,7 +78,7 @@ class ScenarioGrid:
     phases: list
     traj: object  # the starting design's simulation (phases, guess, scales)
     reps: list  # strap-ons that carry the constraints (see representatives)
-    orbit: dict  # strap-on -> (representative, turn), designer.model.symmetry.orbits
+    orbit: dict  # strap-on -> designer.model.symmetry.Image (its representative and map)
     intervals: list = field(default_factory=list)  # collocation intervals per phase
     labels: list = field(default_factory=list)  # (criterion, strap-on) per clearance row
     grids: list = field(default_factory=list)
@@ -173,7 +173,7 @@ def representatives(model, p_values) -> list[int]:
     theirs turned), and the verification simulates and checks them all.
     """
     orbit = orbits(model, p_values)
-    return [j for j in model.separating if orbit[j][1] == 0]
+    return [j for j in model.separating if orbit[j].r == j]
 
 def distinct_event_times(model, p, z, events) -> list:
     """The times of a boundary's time events, each condition once.

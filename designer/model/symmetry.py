@@ -47,13 +47,14 @@ def ring_turns(model, p_values) -> set[int]:
     parameter vector ``p_values`` of ``model``
     (:class:`designer.model.dynamics.SeparationModel`)."""
     n = model.n
-
-    def own(j):
-        return (j in model.separating,) + tuple(
-            float(p_values[model.index[f"{stem}.{j - 1}"]]) for stem in PER_STRAPON)
-
-    keys = [own(j) for j in range(1, n + 1)]
+    keys = [_own(model, p_values, j) for j in range(1, n + 1)]
     return {s for s in range(1, n) if all(keys[i] == keys[(i + s) % n] for i in range(n))}
+
+
+def _own(model, p_values, j: int) -> tuple:
+    """Strap-on j's role and own values (what a symmetry must preserve)."""
+    return (j in model.separating,) + tuple(
+        float(p_values[model.index[f"{stem}.{j - 1}"]]) for stem in PER_STRAPON)
 
 
 @dataclass(frozen=True)
@@ -93,20 +94,122 @@ def whole_ring(model, P: np.ndarray) -> Reduction:
                            "fixed: strap-on j is strap-on 1 rotated by (j-1)*360/N deg about X_C1")
 
 
-def orbits(model, p_values) -> dict[int, tuple[int, int]]:
-    """Each strap-on j (1-based) as ``(r, s)``: the lowest-numbered strap-on
-    r that a turn of the ring by s places (:func:`ring_turns`) maps onto j,
-    j = r + s (mod N). With the core rotating (rates or an attitude table)
-    the core turns the ring with it and no turn holds: every strap-on is
-    its own, ``(j, 0)``."""
+@dataclass(frozen=True)
+class Image:
+    """Strap-on j as the image of its orbit's representative.
+
+    Attributes
+    ----------
+    r : int
+        The representative (1-based; ``r == j`` for a representative).
+    turn : int
+        Places of the ring j is turned from r (0 if none).
+    mirror : float or None
+        Azimuth ψ [rad] of the plane (through X_C1) that j is mirrored
+        across from r, or None.
+    A : ndarray (13, 13)
+        Strap-on j's state block from strap-on r's (:mod:`designer.model.state`).
+        A turn by α: position and velocity (C frame) turned by α about X_C1,
+        quaternion and rates (relative to each one's own S frame) equal. A
+        mirror: position and velocity reflected across the plane; the body
+        frame is r's reflected and then reflected about its own X1-X2 plane
+        (to stay right-handed), so the quaternion's x and y parts and the
+        rates' x and y change sign.
+    """
+
+    r: int
+    turn: int
+    mirror: float | None
+    A: np.ndarray
+
+
+def _block_map(C: np.ndarray, proper: bool) -> np.ndarray:
+    A = np.zeros((STRAPON_STATES, STRAPON_STATES))
+    for part in (POSITION, VELOCITY):
+        A[part, part] = C
+    q, w = (np.ones(4), np.ones(3)) if proper else (np.array([1.0, -1.0, -1.0, 1.0]), np.array([-1.0, -1.0, 1.0]))
+    A[6:10, 6:10] = np.diag(q)
+    A[10:13, 10:13] = np.diag(w)
+    A[np.abs(A) < 1e-15] = 0.0  # sin(pi) is 1.2e-16: a zero, not an entry
+    return A
+
+
+def _turn(a: float) -> np.ndarray:
+    return np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
+
+
+def _reflection(psi: float) -> np.ndarray:
+    normal = np.array([0.0, -math.sin(psi), math.cos(psi)])
+    return np.eye(3) - 2.0 * np.outer(normal, normal)
+
+
+def orbits(model, p_values) -> dict[int, Image]:
+    """Each strap-on j (1-based) as the :class:`Image` of a representative.
+
+    With the core rotating (rates or an attitude table) the core turns the
+    ring with it and no symmetry holds: every strap-on is its own. Otherwise
+    the turns of :func:`ring_turns` give the orbits (the lowest-numbered
+    strap-on of each represents it); without any, a mirror plane through
+    X_C1 that maps every strap-on onto one with the same own values and role
+    (``j -> k + 2 - j`` mod N, the plane at ψ = φ_1 + k·180°/N) and under
+    which the model's right-hand side and release jumps are equivariant
+    (checked numerically, :func:`_mirror_holds`: the mechanism and the
+    thrust must lie in the strap-ons' planes) pairs j with its image.
+    """
     n = model.n
+    own = {j: Image(j, 0, None, np.eye(STRAPON_STATES)) for j in range(1, n + 1)}
     rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
-    turns = set() if any(rates) or model.n_table else ring_turns(model, p_values)
-    out: dict[int, tuple[int, int]] = {}
+    if any(rates) or model.n_table:
+        return own
+    turns = ring_turns(model, p_values)
+    out: dict[int, Image] = {}
     for j in range(1, n + 1):
-        out[j] = next(((r, (j - r) % n) for r in range(1, j) if (j - r) % n in turns and out[r][1] == 0),
-                      (j, 0))
-    return out
+        r = next((r for r in range(1, j) if (j - r) % n in turns and out[r].r == r), j)
+        s = (j - r) % n
+        out[j] = Image(r, s, None, _block_map(_turn(2 * math.pi * s / n), True)) if r != j else own[j]
+    if turns:
+        return out
+    keys = {j: _own(model, p_values, j) for j in range(1, n + 1)}
+    phi_1 = float(p_values[model.index["strapons.azimuth_deg"]]) * math.pi / 180
+    for k in range(n):
+        image = {j: (k - (j - 1)) % n + 1 for j in range(1, n + 1)}
+        if all(image[j] == j for j in image) or any(keys[j] != keys[image[j]] for j in image):
+            continue
+        psi = phi_1 + math.pi * k / n
+        A = _block_map(_reflection(psi), False)
+        if _mirror_holds(model, p_values, image, psi, A):
+            return {j: (Image(image[j], 0, psi, A) if image[j] < j else own[j]) for j in image}
+    return own
+
+
+def _mirror_holds(model, p_values, image: dict, psi: float, A: np.ndarray, tol: float = 1e-9) -> bool:
+    """Whether mirroring the whole state (the core's position and velocity
+    reflected, strap-on j's block A times its image's) commutes with the
+    right-hand side and with every release jump, every force on (all
+    strap-ons released, in contact, thrusting), at three random states."""
+    n = model.n
+    M = np.zeros((model.nx, model.nx))
+    C = _reflection(psi)
+    M[0:3, 0:3] = M[3:6, 3:6] = C
+    for j in range(1, n + 1):
+        M[strapon_block(image[j]), strapon_block(j)] = A
+    mode = np.ones(model.modes.size)
+    rng = np.random.default_rng(0)
+    f = model.functions
+    for _ in range(3):
+        x = rng.normal(size=model.nx)
+        for j in range(1, n + 1):
+            q = strapon_block(j).start + 6
+            x[q:q + 4] /= np.linalg.norm(x[q:q + 4])
+        t = float(rng.uniform(0.1, 1.0))
+        pairs = [(f["rhs"](x, t, p_values, mode), f["rhs"](M @ x, t, p_values, mode))]
+        pairs += [(f[f"release_{j}"](x, t, p_values, mode, 1.0), f[f"release_{image[j]}"](M @ x, t, p_values, mode, 1.0))
+                  for j in model.separating]
+        for y, y_image in pairs:
+            y, y_image = np.asarray(y).ravel(), np.asarray(y_image).ravel()
+            if np.abs(M @ y - y_image).max() > tol * (1.0 + np.abs(y).max()):
+                return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -115,11 +218,12 @@ class StateReduction:
 
     The kept states are the core's and those of the released strap-ons that
     are their orbit's representative; the state vector is
-    ``x = E x_kept + c``: a copy j = r + s is strap-on r's block turned by
-    s·360°/N about X_C1 (position and velocity in C; quaternion and rates,
-    relative to each one's own S frame, equal), and an attached strap-on's
-    block keeps its value before release (the model replaces it by its
-    rigid motion with the core, :meth:`SeparationModel.effective_state`).
+    ``x = E x_kept + c``: a copy j is its representative's block mapped by
+    :attr:`Image.A` (turned or mirrored), and an attached strap-on's block
+    keeps its value before release (the model replaces it by its rigid
+    motion with the core, :meth:`SeparationModel.effective_state`). The
+    core's states are kept as they are: a symmetric configuration keeps the
+    core on the axis of its turns or in its mirror plane.
 
     Attributes
     ----------
@@ -152,21 +256,20 @@ class StateReduction:
         return x[self.kept.tolist(), :]
 
 
-def phase_reduction(model, orbit: dict[int, tuple[int, int]], mode, x_attached) -> StateReduction:
+def phase_reduction(model, orbit: dict[int, Image], mode, x_attached) -> StateReduction:
     """The :class:`StateReduction` of a phase in ``mode`` (its flags).
 
     Copies stand in for their representative only when the mode treats them
-    alike (every flag of strap-on j equal to strap-on r's); otherwise each
-    released strap-on keeps its own states. ``x_attached`` (nx,) gives the
-    attached strap-ons' blocks.
+    alike (every flag of strap-on j equal to its representative's);
+    otherwise each released strap-on keeps its own states. ``x_attached``
+    (nx,) gives the attached strap-ons' blocks.
     """
     mode = np.asarray(mode, dtype=float).ravel()
     L = model.modes
     released = [j for j in range(1, model.n + 1) if mode[L.released(j)]]
-    alike = all(np.array_equal(mode[L.of_strapon(j)], mode[L.of_strapon(r)])
-                for j, (r, _) in orbit.items())
-    source = {j: (orbit[j] if alike else (j, 0)) for j in released}
-    kept_blocks = sorted({r for r, _ in source.values()})
+    alike = all(np.array_equal(mode[L.of_strapon(j)], mode[L.of_strapon(im.r)]) for j, im in orbit.items())
+    source = {j: (orbit[j] if alike else Image(j, 0, None, np.eye(STRAPON_STATES))) for j in released}
+    kept_blocks = sorted({im.r for im in source.values()})
     kept = list(range(CORE_STATES)) + [i for r in kept_blocks for i in range(*_indices(strapon_block(r)))]
     column = {i: k for k, i in enumerate(kept)}
     E = np.zeros((model.nx, len(kept)))
@@ -178,18 +281,9 @@ def phase_reduction(model, orbit: dict[int, tuple[int, int]], mode, x_attached) 
         if j not in source:
             c[block] = np.asarray(x_attached, dtype=float).ravel()[block]
             continue
-        r, s = source[j]
-        a = 2 * math.pi * s / model.n
-        R = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
-        R[np.abs(R) < 1e-15] = 0.0  # sin(pi) is 1.2e-16: a zero, not an entry
-        start, rstart = block.start, strapon_block(r).start
-        for part in (POSITION, VELOCITY):
-            for u in range(3):
-                for v in range(3):
-                    if R[u, v] != 0.0:
-                        E[start + part.start + u, column[rstart + part.start + v]] = R[u, v]
-        for u in range(6, STRAPON_STATES):
-            E[start + u, column[rstart + u]] = 1.0
+        im = source[j]
+        rstart = strapon_block(im.r).start
+        E[block, [column[rstart + u] for u in range(STRAPON_STATES)]] = im.A
     return StateReduction(np.array(kept), E, c)
 
 

@@ -1,9 +1,10 @@
 """The design NLP transcribes only the core and the released
 representatives of a phase (designer.model.symmetry.phase_reduction); the
 whole state follows as ``E x_kept + c``. That is exact only if the physics
-agrees: in a ring symmetric under a half turn the copies must move as their
-representatives turned by 180 deg, and a strap-on not yet released must
-keep its value before release. The simulator integrates every strap-on on
+agrees: in a ring symmetric under a turn the copies must move as their
+representatives turned, in one symmetric under a mirror as their
+representatives mirrored, and a strap-on not yet released must keep its
+value before release. The simulator integrates every strap-on on
 its own, so its states test both claims."""
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def test_simulated_states_are_embeddings_of_the_kept_ones(weak):
     strap-ons are left out."""
     model, traj = _six({"strapons.spring_force_factor.0": weak})
     orbit = orbits(model, traj.p)
-    assert [orbit[j] for j in (4, 5, 6)] == ([(1, 3), (2, 3), (3, 3)] if weak == 1.0 else
+    assert [(orbit[j].r, orbit[j].turn) for j in (4, 5, 6)] == ([(1, 3), (2, 3), (3, 3)] if weak == 1.0 else
                                               [(4, 0), (5, 0), (6, 0)])
     sizes = []
     for ph in phases_of(traj):
@@ -70,12 +71,35 @@ def test_third_turn_copies_are_turned_the_right_way():
     model = cm.model
     traj = integrate(cm, model.parameter_vector({}))
     orbit = orbits(model, traj.p)
-    assert [orbit[j] for j in (1, 2, 3)] == [(1, 0), (1, 1), (1, 2)]
+    assert [(orbit[j].r, orbit[j].turn) for j in (1, 2, 3)] == [(1, 0), (1, 1), (1, 2)]
     for ph in phases_of(traj):
         red = phase_reduction(model, orbit, ph.mode, model.initial_state())
         x = traj.states(np.linspace(ph.start, ph.end, 12)[1:-1])[0]
         assert np.abs((red.E @ red.project(x).T).T + red.c - x).max() <= 1e-12
     assert red.size == 6 + 13
+
+
+def test_a_mirror_pairs_the_strap_ons_on_either_side_of_a_weaker_one():
+    """Strap-on 1's springs 10 % weaker leave no turn of the three-strap-on
+    ring, but the plane through strap-on 1's axis still mirrors strap-on 2
+    onto 3 (their springs and thrust lie in their own planes). The mirrored
+    block (position and velocity reflected, the quaternion's x and y parts
+    and the rates' x and y negated) matches the simulated strap-on 3 to
+    1e-12; a spring point off the strap-ons' planes (0.2 m along X3) breaks
+    the mirror, and the check on the model's equations sees it."""
+    values = {"strapons.spring_force_factor.0": 0.9}
+    cm = compiled_model(variant("config-a-springs", {"strapons.count": 3}))
+    model = cm.model
+    traj = integrate(cm, model.parameter_vector(values))
+    orbit = orbits(model, traj.p)
+    assert [(orbit[j].r, orbit[j].mirror) for j in (1, 2, 3)] == [(1, None), (2, None), (2, 0.0)]
+    for ph in phases_of(traj):
+        red = phase_reduction(model, orbit, ph.mode, model.initial_state())
+        x = traj.states(np.linspace(ph.start, ph.end, 12)[1:-1])[0]
+        assert np.abs((red.E @ red.project(x).T).T + red.c - x).max() <= 1e-12
+    assert red.size == 6 + 2 * 13
+    off = model.parameter_vector({**values, "mechanism.springs.0.core_point.2": 0.2})
+    assert all(orbits(model, off)[j].r == j for j in (1, 2, 3))
 
 
 def test_copies_are_kept_when_the_mode_treats_them_otherwise():
