@@ -203,8 +203,8 @@ def _mirror_holds(model, p_values, image: dict, psi: float, A: np.ndarray, tol: 
             x[q:q + 4] /= np.linalg.norm(x[q:q + 4])
         t = float(rng.uniform(0.1, 1.0))
         pairs = [(f["rhs"](x, t, p_values, mode), f["rhs"](M @ x, t, p_values, mode))]
-        pairs += [(f[f"release_{j}"](x, t, p_values, mode, 1.0), f[f"release_{image[j]}"](M @ x, t, p_values, mode, 1.0))
-                  for j in model.separating]
+        pairs += [(f[f"release_{j}"](x, t, p_values, mode, 1.0),
+                   f[f"release_{image[j]}"](M @ x, t, p_values, mode, 1.0)) for j in model.separating]
         for y, y_image in pairs:
             y, y_image = np.asarray(y).ravel(), np.asarray(y_image).ravel()
             if np.abs(M @ y - y_image).max() > tol * (1.0 + np.abs(y).max()):
