@@ -263,7 +263,7 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
     variables). With IPOPT's default MUMPS pivot threshold the same solve
     took 83 iterations and 6.5 minutes (about 14 factorisations per
     iteration, see nlp.MUMPS_PIVTOL). The full solve is
-    test_six_strapon_spring_design_is_optimal_and_verified (slow)."""
+    test_six_strapon_spring_design_is_optimal_and_verified."""
     from designer.design.nlp import solve_nlp
     from designer.problem.paths import numeric_leaves, problem_data
 
@@ -276,7 +276,6 @@ def test_six_strapon_weak_scenario_converges_on_a_coarse_mesh():
     assert sol.objective == pytest.approx(331.536, rel=1e-3)
 
 
-@pytest.mark.slow
 def test_six_strapon_spring_design_is_optimal_and_verified():
     """The bundled six-strap-on design (both scenarios, 30 intervals on
     Radau points, 12,386 variables). The first NLP keeps the start's event
@@ -286,7 +285,8 @@ def test_six_strapon_spring_design_is_optimal_and_verified():
     certificate finds feasible designs below it. The result is verified
     and certified at or below the 304 N m a derivative-free search found
     (issue 11), with every margin and the 0.5 m end gap kept in both
-    re-simulations. About 25 s."""
+    re-simulations. About 25 s (in the suite since the state reduction
+    made it affordable: it was the one slow test)."""
     r = designer.solve(designer.load_problem(PROBLEMS / f"{SIX}.toml"))
     s = r.summary
     assert s["status"] == "optimal" and s["verified"] and s["optimality"]["certified"]
