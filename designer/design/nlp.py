@@ -87,7 +87,6 @@ class ScenarioGrid:
     x_end: ca.MX | None = None
     t_end: ca.MX | None = None
     margin_constraints: list = field(default_factory=list)
-    reduced_states: int = 0  # state variables transcribed (copies and attached strap-ons not)
 
 @dataclass
 class NLPSolution:
@@ -335,14 +334,12 @@ class DesignNLP:
                 # only the core's and the released representatives' states are
                 # variables; copies and attached strap-ons follow from them
                 red = phase_reduction(model, sg.orbit, mode, x_attached)
-                kept = red.project(x_scale)
                 reduced = transcribe_phase(
                     opti, scheme, lambda X, T, at=at, red=red: red.project(at("rhs", red.embed(X), T)),
                     red.project(x), t0, Tph, N, guess=lambda tt, red=red: red.project(guess(tt)),
-                    span=(ph.start, dur0), x_scale=kept)
+                    span=(ph.start, dur0), x_scale=red.project(x_scale))
                 grid = PhaseGrid(red.embed(reduced.X), reduced.t, reduced.w, red.embed(reduced.x_end))
                 sg.grids.append(grid)
-                sg.reduced_states += reduced.X.numel()
                 G = at("smooth", grid.X, grid.t, smooth_fn)[rows, :]
                 con = ca.vec(G) >= m_par
                 opti.subject_to(con)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from designer.model.rotations import rot_x
 from designer.model.state import CORE_STATES, POSITION, STRAPON_STATES, VELOCITY, strapon_block
 from designer.problem.vehicle import PER_STRAPON_DEFAULTS
 
@@ -122,6 +123,11 @@ class Image:
     mirror: float | None
     A: np.ndarray
 
+    @staticmethod
+    def itself(j: int) -> "Image":
+        """Strap-on j standing for itself."""
+        return Image(j, 0, None, np.eye(STRAPON_STATES))
+
 
 def _block_map(C: np.ndarray, proper: bool) -> np.ndarray:
     A = np.zeros((STRAPON_STATES, STRAPON_STATES))
@@ -132,10 +138,6 @@ def _block_map(C: np.ndarray, proper: bool) -> np.ndarray:
     A[10:13, 10:13] = np.diag(w)
     A[np.abs(A) < 1e-15] = 0.0  # sin(pi) is 1.2e-16: a zero, not an entry
     return A
-
-
-def _turn(a: float) -> np.ndarray:
-    return np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
 
 
 def _reflection(psi: float) -> np.ndarray:
@@ -157,7 +159,7 @@ def orbits(model, p_values) -> dict[int, Image]:
     thrust must lie in the strap-ons' planes) pairs j with its image.
     """
     n = model.n
-    own = {j: Image(j, 0, None, np.eye(STRAPON_STATES)) for j in range(1, n + 1)}
+    own = {j: Image.itself(j) for j in range(1, n + 1)}
     rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
     if any(rates) or model.n_table:
         return own
@@ -166,7 +168,8 @@ def orbits(model, p_values) -> dict[int, Image]:
     for j in range(1, n + 1):
         r = next((r for r in range(1, j) if (j - r) % n in turns and out[r].r == r), j)
         s = (j - r) % n
-        out[j] = Image(r, s, None, _block_map(_turn(2 * math.pi * s / n), True)) if r != j else own[j]
+        turned = np.array(rot_x(2 * math.pi * s / n), dtype=float)
+        out[j] = Image(r, s, None, _block_map(turned, True)) if r != j else own[j]
     if turns:
         return out
     keys = {j: _own(model, p_values, j) for j in range(1, n + 1)}
@@ -268,9 +271,9 @@ def phase_reduction(model, orbit: dict[int, Image], mode, x_attached) -> StateRe
     L = model.modes
     released = [j for j in range(1, model.n + 1) if mode[L.released(j)]]
     alike = all(np.array_equal(mode[L.of_strapon(j)], mode[L.of_strapon(im.r)]) for j, im in orbit.items())
-    source = {j: (orbit[j] if alike else Image(j, 0, None, np.eye(STRAPON_STATES))) for j in released}
+    source = {j: (orbit[j] if alike else Image.itself(j)) for j in released}
     kept_blocks = sorted({im.r for im in source.values()})
-    kept = list(range(CORE_STATES)) + [i for r in kept_blocks for i in range(*_indices(strapon_block(r)))]
+    kept = list(range(CORE_STATES)) + [i for r in kept_blocks for i in range(model.nx)[strapon_block(r)]]
     column = {i: k for k, i in enumerate(kept)}
     E = np.zeros((model.nx, len(kept)))
     c = np.zeros(model.nx)
@@ -286,6 +289,3 @@ def phase_reduction(model, orbit: dict[int, Image], mode, x_attached) -> StateRe
         E[block, [column[rstart + u] for u in range(STRAPON_STATES)]] = im.A
     return StateReduction(np.array(kept), E, c)
 
-
-def _indices(block: slice) -> tuple[int, int]:
-    return block.start, block.stop
