@@ -14,6 +14,7 @@ import ctypes
 import functools
 import os
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -64,6 +65,34 @@ def single_threaded_blas() -> None:
             except (OSError, AttributeError):  # another BLAS build: leave it as it is
                 pass
             return
+
+
+NLP_TOL = 1e-7
+"""IPOPT's convergence tolerance (its scaled NLP error)."""
+POINT_FUNCTIONS_KEPT = 8
+"""Model structures whose point functions a process keeps (least recently used dropped)."""
+_POINT_FUNCTIONS: OrderedDict = OrderedDict()
+
+
+def shared_point_functions(cm, design_rows: list[int], criteria) -> tuple:
+    """The point functions of a model structure, with its smooth clearance
+    function and labels, built once per process.
+
+    Every NLP of a solve (the first, a re-phased one, a refined mesh) and
+    every solve of a multistart uses the same model functions with the same
+    design rows, so their point Jacobians (and the maps of a given size)
+    are built once: 0.35 s of each 1 s NLP build for six strap-ons.
+    """
+    key = (cm.key, tuple(design_rows), tuple(criteria))
+    if key in _POINT_FUNCTIONS:
+        _POINT_FUNCTIONS.move_to_end(key)
+    else:
+        smooth_fn, labels = build_smooth(cm.model, criteria)
+        _POINT_FUNCTIONS[key] = (PointFunctions(cm.functions, design_rows, len(cm.model.paths)),
+                                 smooth_fn, labels)
+        while len(_POINT_FUNCTIONS) > POINT_FUNCTIONS_KEPT:
+            _POINT_FUNCTIONS.popitem(last=False)
+    return _POINT_FUNCTIONS[key]
 
 
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
@@ -259,7 +288,6 @@ class DesignNLP:
         fns = cm.functions
         margin = spec.margin if spec.margin is not None else problem.clearance.margin
         scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
-        smooth_fn, labels = build_smooth(model, spec.criteria)
         zone_fn = zone_criterion.build(model)
         n_sep = len(model.separating)
 
@@ -295,7 +323,7 @@ class DesignNLP:
                                       representatives(model, traj.p), orbits(model, traj.p)))
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
-        fixed = PointFunctions(fns, design_rows, len(model.paths))
+        fixed, smooth_fn, labels = shared_point_functions(cm, design_rows, spec.criteria)
         moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")
                                            or spec.constraints.max_core_moment is not None)
         for sg in grids:
@@ -446,14 +474,17 @@ class DesignNLP:
                 if con is not None:
                     conditions.append((s_i, "min_excursion_deg", None, con, np.pi / 180, False))
 
-        # Acceptable after 5 iterations within 1e-6 (IPOPT's default level;
-        # its default count is 15): optimality is judged on the simulator
+        # Converged at 1e-7 (the objective to about 1e-7 relative; it was
+        # 1e-9, whose last three or four iterations moved the six-strap-on
+        # optimum by 1e-8 of itself and cost 2.7 s of its 23 s), acceptable
+        # after 5 iterations within 1e-6 (IPOPT's default level; its default
+        # count is 15): optimality is judged on the simulator
         # (design.certificate, to 0.1 %), and a transcription with phases
         # nanoseconds long (events that meet at the optimum) holds the dual
         # infeasibility at 1e-7..1e-6 for good: the six-strap-on design's
         # re-phased NLP reached its optimum in 20 iterations and then spent
-        # 40 more at 3e-7 without reaching 1e-9.
-        ipopt = {"print_level": 5 if verbose else 0, "max_iter": max_iter, "tol": 1e-9,
+        # 40 more at 3e-7.
+        ipopt = {"print_level": 5 if verbose else 0, "max_iter": max_iter, "tol": NLP_TOL,
                  "acceptable_tol": 1e-6, "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
