@@ -624,13 +624,22 @@ def _watch(model, mode) -> np.ndarray:
 
 def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
     """The earliest spring contact change within the step, located on its
-    dense output to ``EVENT_TIME_TOL``; None if there is none."""
+    dense output to ``EVENT_TIME_TOL``, with every other change within
+    ``1e3 * EVENT_TIME_TOL`` of it (toggled together); None if there is none.
+
+    Only the earliest change is located: the one whose deflection's linear
+    interpolation crosses first is found by Brent's method, and one
+    evaluation of every deflection there says whether another changed
+    earlier (then that one is located, before it) — a change later in the
+    step is found again from the event, so locating it here was wasted
+    (half of the six-strap-on simulation's event searches were).
+    """
     if not model.springs:
         return None
     L = model.modes
     d1 = deflection(x1, t0 + h, p, mode)[0].copy()
     ns = len(model.springs)
-    crossing = []
+    watched, keys = [], []
     for j in model.separating:
         if not mode[L.released(j)]:
             continue
@@ -638,24 +647,40 @@ def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
             i = (j - 1) * ns + k
             on = mode[L.contact(j, k)] > 0
             if (on and d1[i] <= 0) or (not on and d1[i] > 0):
-                crossing.append((j, k, i))
-    if not crossing:
+                watched.append(i)
+                keys.append((j, k))
+    if not watched:
         return None
 
-    def g(tau, i):
-        y = dense_output(x0, F, tau / h)
-        return float(deflection(y, t0 + tau, p, mode)[0][i])
+    def at(tau):
+        return deflection(dense_output(x0, F, tau / h), t0 + tau, p, mode)[0]
 
-    best = None
-    for j, k, i in crossing:
-        if (g(0.0, i) > 0) == (d1[i] > 0):
-            continue  # already on the new side at the step's start
-        tau = brentq(g, 0.0, h, args=(i,), xtol=EVENT_TIME_TOL, rtol=4 * np.finfo(float).eps)
-        if best is None or tau < best[0] - 1e3 * EVENT_TIME_TOL:
-            best = (tau, [(j, k)])
-        elif abs(tau - best[0]) <= 1e3 * EVENT_TIME_TOL:
-            best[1].append((j, k))
-    if best is None:
+    d0 = at(0.0)
+    old = {i: d0[i] > 0 for i in watched}  # the side each deflection starts the step on
+    cand = [n for n, i in enumerate(watched) if old[i] != (d1[i] > 0)]  # not already across
+    if not cand:
         return None
-    tau = best[0]
-    return t0 + tau, dense_output(x0, F, tau / h), best[1]
+
+    def crossed(d, n):
+        return (d[watched[n]] > 0) != old[watched[n]]
+
+    hi = h
+    while True:
+        # the first to cross by the straight line between the step's ends
+        n = min(cand, key=lambda m: d0[watched[m]] / (d0[watched[m]] - d1[watched[m]]))
+        i = watched[n]
+        tau = brentq(lambda s: float(at(s)[i]), 0.0, hi, xtol=EVENT_TIME_TOL,
+                     rtol=4 * np.finfo(float).eps)
+        if len(cand) == 1:
+            break
+        d_tau = at(tau)
+        earlier = [m for m in cand if m != n and crossed(d_tau, m)]
+        if not earlier:
+            break
+        cand, hi = earlier, tau  # one of them changed first: locate it, before tau
+    toggles = [keys[n]]
+    others = [m for m in range(len(watched)) if m != n and old[watched[m]] != (d1[watched[m]] > 0)]
+    if others:
+        d_tie = at(min(tau + 1e3 * EVENT_TIME_TOL, h))
+        toggles += [keys[m] for m in others if crossed(d_tie, m)]
+    return t0 + tau, dense_output(x0, F, tau / h), sorted(toggles)
