@@ -144,6 +144,16 @@ def _bracket_min(t, series, i, fun):
     hi = t[min(i + 1, len(t) - 1)]
     if hi - lo <= TIME_TOL:
         return t[i], series[i]
+    if i in (0, len(t) - 1):
+        # a minimum at an end of the window (the strap-ons are closest at
+        # release, and one not yet released stays where it is): when the
+        # history rises from it, or stays flat, both next to it and midway
+        # to the neighbouring node, the search would end where it started
+        # (every one of the six-strap-on certificate's 540 searches did, at
+        # about 24 evaluations each); two evaluations say so instead
+        inward = (lambda d: t[i] + d) if i == 0 else (lambda d: t[i] - d)
+        if fun(inward(TIME_TOL)) >= series[i] and fun(inward(0.5 * (hi - lo))) >= series[i]:
+            return t[i], series[i]
     res = minimize_scalar(fun, bounds=(lo, hi), method="bounded", options={"xatol": TIME_TOL})
     if res.fun < series[i]:
         return float(res.x), float(res.fun)
