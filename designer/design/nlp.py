@@ -181,7 +181,7 @@ def phase_intervals(phases, traj, intervals: int, moment_ref: float | None = Non
     # side of a weaker one letting go) gets one; the others at least two
     return [max(1 if intervals * w < 0.5 else 2, int(np.rint(intervals * w))) for w in share]
 
-def representatives(model, p_values) -> list[int]:
+def representatives(model, p_values, orbit: dict | None = None) -> list[int]:
     """Separating strap-ons that stand for all the others in constraints.
 
     With the core not rotating (no rates, no attitude table), turning the
@@ -200,7 +200,7 @@ def representatives(model, p_values) -> list[int]:
     (:func:`designer.model.symmetry.phase_reduction`: the copies' are
     theirs turned), and the verification simulates and checks them all.
     """
-    orbit = orbits(model, p_values)
+    orbit = orbits(model, p_values) if orbit is None else orbit
     return [j for j in model.separating if orbit[j].r == j]
 
 def distinct_event_times(model, p, z, events) -> list:
@@ -319,8 +319,9 @@ class DesignNLP:
             entries = [v[which[path]] if path in which else float(p_num[i])
                        for i, path in enumerate(model.paths)]
             p_sym = ca.vertcat(*entries)
+            orbit = orbits(model, traj.p)
             grids.append(ScenarioGrid(values, p_sym, phases_of(traj), traj,
-                                      representatives(model, traj.p), orbits(model, traj.p)))
+                                      representatives(model, traj.p, orbit), orbit))
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
         fixed, smooth_fn, labels = shared_point_functions(cm, design_rows, spec.criteria)

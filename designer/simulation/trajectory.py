@@ -657,14 +657,14 @@ def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
 
     d0 = at(0.0)
     old = {i: d0[i] > 0 for i in watched}  # the side each deflection starts the step on
-    cand = [n for n, i in enumerate(watched) if old[i] != (d1[i] > 0)]  # not already across
-    if not cand:
+    changing = [n for n, i in enumerate(watched) if old[i] != (d1[i] > 0)]  # not already across
+    if not changing:
         return None
 
     def crossed(d, n):
         return (d[watched[n]] > 0) != old[watched[n]]
 
-    hi = h
+    cand, hi = changing, h
     while True:
         # the first to cross by the straight line between the step's ends
         n = min(cand, key=lambda m: d0[watched[m]] / (d0[watched[m]] - d1[watched[m]]))
@@ -679,7 +679,7 @@ def _first_spring_event(model, deflection, x0, t0, h, F, x1, p, mode):
             break
         cand, hi = earlier, tau  # one of them changed first: locate it, before tau
     toggles = [keys[n]]
-    others = [m for m in range(len(watched)) if m != n and old[watched[m]] != (d1[watched[m]] > 0)]
+    others = [m for m in changing if m != n]
     if others:
         d_tie = at(min(tau + 1e3 * EVENT_TIME_TOL, h))
         toggles += [keys[m] for m in others if crossed(d_tie, m)]
