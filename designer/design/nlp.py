@@ -23,6 +23,7 @@ import numpy as np
 
 from designer.criteria import build_smooth, excursion
 from designer.criteria import zone as zone_criterion
+from designer.design import jacobian
 from designer.design.collocation import PhaseGrid, Scheme, transcribe_phase
 from designer.design.phases import phases_of
 from designer.design.pointwise import PointFunctions
@@ -325,6 +326,7 @@ class DesignNLP:
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
         fixed, smooth_fn, labels = shared_point_functions(cm, design_rows, spec.criteria)
+        calls: list = []  # every mapped model call, for the assembled Jacobian
         moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")
                                            or spec.constraints.max_core_moment is not None)
         for sg in grids:
@@ -358,7 +360,7 @@ class DesignNLP:
                 N = sg.intervals[n_ph]
                 guess = lambda tt: traj.states(np.clip(tt, 0, traj.end))[0]  # noqa: E731
                 def at(name, X, T, function=None, mode=mode):
-                    return fixed.at(name, mode, X, T, p_sym, traj.p, function)
+                    return fixed.at(name, mode, X, T, p_sym, traj.p, function, record=calls)
 
                 # only the core's and the released representatives' states are
                 # variables; copies and attached strap-ons follow from them
@@ -471,7 +473,7 @@ class DesignNLP:
                     conditions.append((s_i, "max_core_moment", None, con,
                                        -2 * c.max_core_moment / M_ref**2, False))
             if c.min_excursion_deg is not None:
-                con = _excursion_constraints(opti, model, fixed, sg, zeta_par)
+                con = _excursion_constraints(opti, model, fixed, sg, zeta_par, calls)
                 if con is not None:
                     conditions.append((s_i, "min_excursion_deg", None, con, np.pi / 180, False))
 
@@ -489,12 +491,27 @@ class DesignNLP:
                  "acceptable_tol": 1e-6, "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
+        if spec.transcription.hessian == "limited-memory":
+            # the quasi-Newton update as extra rows of the KKT matrix, factorised
+            # with it, instead of Sherman-Morrison with 2 x 6 more back-solves per
+            # solve: the six-strap-on NLP's back-solves 1.5 s -> 0.65 s, the same iterates
+            ipopt["limited_memory_aug_solver"] = "extended"
         # Exact Hessians need second derivatives, which the expanded scalar
-        # graph gives cheaply; a quasi-Newton solve needs only the Jacobian,
-        # assembled point by point without expanding (design.pointwise).
+        # graph gives cheaply. A quasi-Newton solve needs only the constraint
+        # Jacobian, assembled by the chain rule around the mapped point
+        # functions (design.jacobian: 25 ms per evaluation instead of CasADi's
+        # 63 ms for six strap-ons, and no slower to build). So IPOPT is called
+        # through nlpsol on Opti's canonical problem (opti.x, opti.g, ...):
+        # Opti stays the modelling layer, its expressions and duals evaluated
+        # at the solution.
         expand = spec.transcription.hessian == "exact"
         single_threaded_blas()
-        opti.solver("ipopt", {"expand": expand, "print_time": False}, ipopt)
+        self.jac_g = None if expand else jacobian.assembled_jacobian(opti.x, opti.p, opti.g, calls)
+        g = opti.g if expand else jacobian.with_jacobian(opti.x, opti.p, opti.g, self.jac_g)(opti.x, opti.p)
+        self.solver = ca.nlpsol("design_nlp", "ipopt", {"x": opti.x, "p": opti.p, "f": opti.f, "g": g},
+                                {"expand": expand, "print_time": False, "calc_lam_p": False,
+                                 "ipopt": ipopt})
+        self.bounds_g = ca.Function("bounds_g", [opti.p], [opti.lbg, opti.ubg])
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
         self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
@@ -525,21 +542,23 @@ class DesignNLP:
         opti.set_initial(self.guess)
         if warm is not None:
             opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
+        x0 = opti.debug.value(opti.x, opti.initial())
+        p_val = opti.value(opti.p)
+        lbg, ubg = self.bounds_g(p_val)
         tic = time.perf_counter()
-        try:
-            sol = opti.solve()
-            val = sol.value
-        except RuntimeError:
-            val = opti.debug.value
+        res = self.solver(x0=x0, p=p_val, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - tic
-        raw_val = val
+        # the solution as Opti's current values, to evaluate its expressions and duals
+        opti.set_initial(opti.x, res["x"])
+        opti.set_initial(opti.lam_g, res["lam_g"])
+        at_solution = opti.initial()
 
-        def val(e):  # noqa: F811 - dense numbers whatever the sparsity
-            v = raw_val(e)
+        def val(e):  # dense numbers whatever the sparsity
+            v = opti.debug.value(e, at_solution)
             v = v.toarray() if hasattr(v, "toarray") else v
             return np.asarray(v, dtype=float).ravel() if np.ndim(v) else float(v)
 
-        stats = opti.stats()
+        stats = self.solver.stats()
         ipopt_status = stats.get("return_status", "unknown")
         status = STATUS.get(ipopt_status, "failed")
 
@@ -552,7 +571,7 @@ class DesignNLP:
         def dual(con):
             try:
                 return np.atleast_1d(val(opti.dual(con)))
-            except RuntimeError:
+            except RuntimeError:  # not a constraint of this NLP
                 return None
 
         to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
@@ -616,7 +635,7 @@ class DesignNLP:
                            int(stats.get("n_call_nlp_hess_l", 0)),
                            [int(sum(sg.intervals)) for sg in grids], multipliers)
 
-def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> list | None:
+def _excursion_constraints(opti, model, fixed, sg, zeta_min, calls: list) -> list | None:
     """The core's permissible attitude excursion ζ >= ``zeta_min`` [rad] (an NLP parameter) at
     every collocation point, for every representative strap-on.
 
@@ -637,7 +656,7 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min) -> list | None:
         released = [j - 1 for j in sg.reps if ph.mode[model.modes.released(j)]]
         if not released:
             continue  # attached strap-ons: the core cannot turn into them alone
-        Z = fixed.at("excursion", ph.mode, grid.X, grid.t, sg.p, sg.traj.p, zeta)
+        Z = fixed.at("excursion", ph.mode, grid.X, grid.t, sg.p, sg.traj.p, zeta, record=calls)
         keep = [r for r in rows if r in released]
         con = ca.vec(Z[keep, :]) >= zeta_min
         opti.subject_to(con)

@@ -23,8 +23,12 @@ six-strap-on right-hand side).
 
 from __future__ import annotations
 
+from typing import cast
+
 import casadi as ca
 import numpy as np
+
+from designer.design.jacobian import MappedCall
 
 
 class PointFunctions:
@@ -93,12 +97,19 @@ class PointFunctions:
         return self._maps[key]
 
     def at(self, name: str, mode, X: ca.MX, T: ca.MX, p_sym: ca.MX, p_base,
-           function=None) -> ca.MX:
+           function=None, record: list | None = None) -> ca.MX:
         """The function at every column of ``X`` and ``T`` (the parameters
-        ``p_sym``, whose constant entries are ``p_base``)."""
+        ``p_sym``, whose constant entries are ``p_base``); the call is
+        appended to ``record`` as a :class:`designer.design.jacobian.MappedCall`
+        if given (for the NLP's assembled Jacobian)."""
         M = X.shape[1]
         q, base = self.split(p_sym, p_base)
-        return self.mapped(name, mode, M, function)(X, T, ca.repmat(q, 1, M), ca.repmat(base, 1, M))
+        fn = self.mapped(name, mode, M, function)
+        inputs = [X, T, ca.repmat(q, 1, M), ca.repmat(base, 1, M)]
+        out = cast(ca.MX, fn(*inputs))
+        if record is not None:
+            record.append(MappedCall(out, fn, inputs))
+        return out
 
 
 def _block_diagonal(row: ca.MX, block: ca.Sparsity, M: int) -> ca.MX:
