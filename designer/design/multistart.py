@@ -14,7 +14,6 @@ import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from scipy.stats import qmc
 
 
 def latin_hypercube_starts(spec, n: int, seed: int) -> list[dict]:
@@ -23,6 +22,8 @@ def latin_hypercube_starts(spec, n: int, seed: int) -> list[dict]:
     same designs for the same seed, whatever runs them."""
     if n <= 0:
         return []
+    from scipy.stats import qmc  # 0.5 s to import: only when a multistart asks for it
+
     lower = np.array([v.lower for v in spec.variables])
     upper = np.array([v.upper for v in spec.variables])
     unit = qmc.LatinHypercube(d=len(lower), seed=seed).random(n)
