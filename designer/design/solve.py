@@ -17,6 +17,9 @@
 
 from __future__ import annotations
 
+import functools
+import importlib
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -24,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import tomlkit
 
+from designer.design import side_polish
 from designer.design.certificate import certify, polish
 from designer.design.convex_start import convex_start
 from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
@@ -345,11 +349,21 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     if better is not None and converged is not None:
         # the NLP could not reach (or failed from) the feasible design the
         # simulator found better: polish that one on the simulator alone
-        say("polishing the simulator's better design by certificates (the NLP did not reach it)")
         from_values, from_objective = polish_from or (better.values, better.best_objective)
-        values, passes = polish(problem, scenarios, from_values)
+        side = mesh.side.result() if mesh.side is not None else None
+        if side is not None and side[1][-1].certified and side[1][-1].objective < from_objective:
+            say("keeping the polish of the first optimum, run beside the re-phased NLP: "
+                "certified and better than the design this polish would start from")
+            values, passes = side
+            origin = "the first verified optimum, polished in a second process beside the re-phased NLP"
+            from_objective = mesh.side.start_objective
+        else:
+            say("polishing the simulator's better design by certificates (the NLP did not reach it)")
+            values, passes = polish(problem, scenarios, from_values)
+            origin = "the best design the last certificate found" if polish_from is None else \
+                "the last NLP's optimum, better than the design its certificate found"
         certificate = passes[-1]
-        polished = {"start_objective": from_objective, "objective": certificate.objective,
+        polished = {"from": origin, "start_objective": from_objective, "objective": certificate.objective,
                     "rounds": len(passes),
                     "improvements": [c.best_improvement_found for c in passes],
                     "evaluations": sum(c.evaluations for c in passes),
@@ -381,6 +395,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     if verification:
         summary["conditions"] = conditions_report(problem, scenarios, sol.variables,
                                                   sol.condition_multipliers)
+    if mesh.side is not None:
+        mesh.side.close()  # done, or not wanted
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
                         scenarios, summary, text, history)
@@ -466,12 +482,23 @@ class _Mesh:
         self.backoff = 0.0
         self.excursion_backoff = 0.0
         self.backoffs = 0
+        self.side: side_polish.SidePolish | None = None  # the first optimum's polish, beside the re-phased NLP
 
     def rebuild(self) -> None:
         """Transcribe again at the next solve (new phases or a finer mesh)."""
         self.nlp = None
         self.backoff = self.excursion_backoff = 0.0
         self.backoffs = 0
+
+
+@functools.cache
+def preload_cvxpy() -> None:
+    """Import cvxpy (the certificate's QPs) in a background thread, once.
+
+    Its import takes 0.4 s; started as IPOPT starts, it runs while CasADi
+    holds no Python lock, and the certificate finds it loaded.
+    """
+    threading.Thread(target=importlib.import_module, args=("cvxpy",), daemon=True).start()
 
 
 def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbose):
@@ -495,6 +522,7 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
                    if mesh.excursion_backoff else ""))
         else:
             say("re-solving from the simulator's better design")
+        preload_cvxpy()
         sol = mesh.nlp.solve(warm=warm, backoff=mesh.backoff,
                              excursion_backoff=mesh.excursion_backoff)
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
@@ -538,6 +566,10 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             say("the optimum's event sequence differs from the NLP's phases: re-phasing")
             if verified:
                 previous = (sol, verification, verified)
+                if mesh.side is None and mesh.nlp.opti.nx >= side_polish.MIN_VARIABLES:
+                    say("polishing this optimum on the simulator beside it (second process)")
+                    mesh.side = side_polish.SidePolish(problem, scenarios, sol.variables,
+                                           simulated_or_exact(spec, sol, verification))
             mesh.start, warm = sol.variables, None
             mesh.rephases += 1
             mesh.rebuild()
