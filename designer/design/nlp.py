@@ -506,12 +506,14 @@ class DesignNLP:
         # at the solution.
         expand = spec.transcription.hessian == "exact"
         single_threaded_blas()
-        self.jac_g = None if expand else jacobian.assembled_jacobian(opti.x, opti.p, opti.g, calls)
-        g = opti.g if expand else jacobian.with_jacobian(opti.x, opti.p, opti.g, self.jac_g)(opti.x, opti.p)
-        self.solver = ca.nlpsol("design_nlp", "ipopt", {"x": opti.x, "p": opti.p, "f": opti.f, "g": g},
+        x_all, p_all, g_all = opti.x, opti.p, opti.g  # (each access rebuilds them)
+        self.jac_g = None if expand else jacobian.assembled_jacobian(x_all, p_all, g_all, calls)
+        g = g_all if expand else jacobian.with_jacobian(x_all, p_all, g_all, self.jac_g)(x_all, p_all)
+        self.solver = ca.nlpsol("design_nlp", "ipopt", {"x": x_all, "p": p_all, "f": opti.f, "g": g},
                                 {"expand": expand, "print_time": False, "calc_lam_p": False,
                                  "ipopt": ipopt})
-        self.bounds_g = ca.Function("bounds_g", [opti.p], [opti.lbg, opti.ubg])
+        self.bounds_g = ca.Function("bounds_g", [p_all], [opti.lbg, opti.ubg])
+        self.x_all, self.p_all = x_all, p_all
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
         self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
         self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
@@ -542,14 +544,14 @@ class DesignNLP:
         opti.set_initial(self.guess)
         if warm is not None:
             opti.set_initial(z, np.array([warm[p] for p in paths]) / scale)
-        x0 = opti.debug.value(opti.x, opti.initial())
-        p_val = opti.value(opti.p)
+        x0 = opti.debug.value(self.x_all, opti.initial())
+        p_val = opti.value(self.p_all)
         lbg, ubg = self.bounds_g(p_val)
         tic = time.perf_counter()
         res = self.solver(x0=x0, p=p_val, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - tic
         # the solution as Opti's current values, to evaluate its expressions and duals
-        opti.set_initial(opti.x, res["x"])
+        opti.set_initial(self.x_all, res["x"])
         opti.set_initial(opti.lam_g, res["lam_g"])
         at_solution = opti.initial()
 

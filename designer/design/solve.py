@@ -643,11 +643,16 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
         bounds[path] = {"active": side, "multiplier_lower": lo, "multiplier_upper": up}
     violated = []
     if sol.status != "optimal":
+        # at the solver's last point: the NLP's own values, and the simulation's
+        # (an infeasible NLP's last point can keep the margin at the collocation
+        # points and miss the continuity of the phases instead)
         for i, per in enumerate(sol.min_clearance):
+            sim = _min_clearances(verification[i]) if i < len(verification) else {}
             for crit, value in per.items():
-                if value < margin - 1e-6:
+                if min(value, sim.get(crit, value)) < margin - 1e-6:
                     violated.append({"constraint": f"{crit} clearance >= margin {margin:g} m",
-                                     "scenario": scenarios[i], "least_value_m": value})
+                                     "scenario": scenarios[i], "least_value_m": value,
+                                     "least_value_sim_m": sim.get(crit)})
     return {
         "problem": problem.name,
         "status": sol.status,
