@@ -118,7 +118,8 @@ def transcribe_phase(opti: ca.Opti, scheme: Scheme, rhs, x_start, t_start,
     N = intervals
     nx = x_start.shape[0]
     S = ca.DM(np.ones(nx) if x_scale is None else np.asarray(x_scale, dtype=float))
-    if isinstance(x_start, ca.MX) and ca.symvar(x_start):  # (opti.x is rebuilt at each access)
+    symbols = ca.symvar(x_start) if isinstance(x_start, ca.MX) else []  # (not opti.x: rebuilt at each read)
+    if symbols and ca.depends_on(x_start, ca.veccat(*symbols)):
         # the start as variables equal to the given expression (a previous
         # phase's end, or a jump of it): the expression combines that
         # phase's last points, and the rows of this phase's first interval
