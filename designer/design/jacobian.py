@@ -118,18 +118,57 @@ def assembled_jacobian(x: ca.MX, p: ca.MX, g: ca.MX, calls: list[MappedCall]) ->
     return ca.Function("jac_g", [X, P], [full[:, :n_x], full[:, n_x:]], ["x", "p"], ["jac_g_x", "jac_g_p"])
 
 
+class _Constraints(ca.Callback):
+    """``(x, p) -> g`` with a given Jacobian and its sparsity (a plain
+    Function would have CasADi find the sparsity by propagating bit
+    patterns through the whole graph of g: 0.2 s per six-strap-on NLP)."""
+
+    def __init__(self, g: ca.Function, jac: ca.Function):
+        ca.Callback.__init__(self)
+        self.g, self.jac = g, jac
+        self.construct("nlp_g", {"enable_fd": False})
+
+    def get_n_in(self):
+        return 2
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ("x", "p")[i]
+
+    def get_name_out(self, i):
+        return "g"
+
+    def get_sparsity_in(self, i):
+        return self.g.sparsity_in(i)
+
+    def get_sparsity_out(self, i):
+        return self.g.sparsity_out(0)
+
+    def eval(self, arg):
+        return self.g.call(arg)
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        X, P = ca.MX.sym("x", self.g.sparsity_in(0)), ca.MX.sym("p", self.g.sparsity_in(1))
+        out = ca.MX.sym("out_g", self.g.sparsity_out(0))
+        return ca.Function(name, [X, P, out], list(self.jac.call([X, P])), inames, onames, opts)
+
+    def has_jac_sparsity(self, oind, iind):
+        return True
+
+    def get_jac_sparsity(self, oind, iind, symmetric):
+        return self.jac.sparsity_out(iind)
+
+
 def with_jacobian(x: ca.MX, p: ca.MX, g: ca.MX, jac: ca.Function) -> ca.Function:
     """``(x, p) -> g`` whose Jacobian is ``jac`` (:func:`assembled_jacobian`),
-    for an NLP oracle (``jac_penalty = 0``: CasADi multiplies it with its
-    seeds instead of sweeping the graph)."""
-    X, P = ca.MX.sym("x", x.numel()), ca.MX.sym("p", p.numel())
-    out = ca.MX.sym("out_g", g.sparsity())
-    custom = ca.Function("jac_nlp_g", [X, P, out], list(jac.call([X, P])), ["x", "p", "out_g"],
-                         ["jac_g_x", "jac_g_p"])
-    # a call of g on fresh symbols (CasADi inlines a function called on its own inputs)
-    inner = ca.Function("nlp_g_graph", [x, p], [g])
-    return ca.Function("nlp_g", [X, P], [inner(X, P)], ["x", "p"], ["g"],
-                       {"custom_jacobian": custom, "jac_penalty": 0})
+    for an NLP oracle. A :class:`casadi.Callback`: keep a reference to it
+    as long as a solver uses it."""
+    return _Constraints(ca.Function("nlp_g_graph", [x, p], [g], ["x", "p"], ["g"]), jac)
 
 
 __all__ = ["MappedCall", "assembled_jacobian", "sparse_jacobian", "with_jacobian"]

@@ -508,7 +508,8 @@ class DesignNLP:
         single_threaded_blas()
         x_all, p_all, g_all = opti.x, opti.p, opti.g  # (each access rebuilds them)
         self.jac_g = None if expand else jacobian.assembled_jacobian(x_all, p_all, g_all, calls)
-        g = g_all if expand else jacobian.with_jacobian(x_all, p_all, g_all, self.jac_g)(x_all, p_all)
+        self.g_fn = None if expand else jacobian.with_jacobian(x_all, p_all, g_all, self.jac_g)
+        g = g_all if self.g_fn is None else self.g_fn(x_all, p_all)
         self.solver = ca.nlpsol("design_nlp", "ipopt", {"x": x_all, "p": p_all, "f": opti.f, "g": g},
                                 {"expand": expand, "print_time": False, "calc_lam_p": False,
                                  "ipopt": ipopt})

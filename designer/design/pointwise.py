@@ -70,8 +70,11 @@ class PointFunctions:
             y = f(x, t, ca.vertcat(*entries), ca.DM(mode))
             tag = f"{name}_{len(self._points)}"
             fn = ca.Function(f"point_{tag}", [x, t, q, base], [y])
+            # one Jacobian split in three (three Jacobians took twice as long to build)
+            J = ca.jacobian(y, ca.vertcat(x, t, q))
+            nx = x.numel()
             jac = ca.Function(f"point_jac_{tag}", [x, t, q, base],
-                              [ca.jacobian(y, x), ca.jacobian(y, t), ca.jacobian(y, q)])
+                              [J[:, :nx], J[:, nx:nx + 1], J[:, nx + 1:]])
             self._points[key] = (fn, jac)
         return self._points[key]
 
