@@ -496,6 +496,10 @@ class DesignNLP:
             # with it, instead of Sherman-Morrison with 2 x 6 more back-solves per
             # solve: the six-strap-on NLP's back-solves 1.5 s -> 0.65 s, the same iterates
             ipopt["limited_memory_aug_solver"] = "extended"
+            # the constraint multipliers start at zero instead of IPOPT's
+            # least-squares estimate, which costs a factorisation of its own
+            # (0.3 s per six-strap-on NLP) and leaves the iterations as they were
+            ipopt["constr_mult_init_max"] = 0.0
         # Exact Hessians need second derivatives, which the expanded scalar
         # graph gives cheaply. A quasi-Newton solve needs only the constraint
         # Jacobian, assembled by the chain rule around the mapped point
