@@ -16,12 +16,16 @@ Only NLPs of at least :data:`MIN_VARIABLES` variables start one (a small
 NLP re-solves faster than a process starts), and the solve waits for it
 whenever it asks, so the result does not depend on the machine's speed or
 its number of cores. In a process that is itself a worker (a multistart
-start) the polish runs in this process when asked, with the same result.
+start), or whose main module a new process cannot import (a script on
+standard input), the polish runs in this process when asked, with the
+same result.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import sys
 from multiprocessing.connection import Connection
 
 from designer.design.certificate import polish
@@ -37,6 +41,13 @@ def _run(conn: Connection, problem, scenarios, values) -> None:
         conn.send(("error", repr(exc)))
     finally:
         conn.close()
+
+
+def _main_importable() -> bool:
+    """Whether a spawned process can import this one's main module (not a
+    script read from standard input, whose path does not exist)."""
+    path = getattr(sys.modules.get("__main__"), "__file__", None)
+    return path is None or os.path.exists(path)
 
 
 class SidePolish:
@@ -57,7 +68,7 @@ class SidePolish:
         self._args = (problem, scenarios, dict(values))
         self._outcome: tuple | None = None
         self._process = None
-        if multiprocessing.parent_process() is None:
+        if multiprocessing.parent_process() is None and _main_importable():
             context = multiprocessing.get_context("spawn")  # no CasADi state shared
             self._conn, child = context.Pipe(duplex=False)
             self._process = context.Process(target=_run, args=(child, *self._args), daemon=True)
