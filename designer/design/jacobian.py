@@ -3,11 +3,11 @@ around its mapped model calls.
 
 CasADi differentiates a constraint graph by forward sweeps in as many
 directions as the Jacobian's colouring needs, each sweep through the whole
-graph. In the design NLP a few rows depend on many variables (a phase's
-start after a release, on the last interval's points and every earlier
-phase's duration: 31 variables for six strap-ons), and they set the
-colouring of all 16,556 rows: 32 sweeps, an 84,000-instruction Jacobian
-that took 1 s to build and 63 ms per evaluation, at every IPOPT iteration.
+graph. In the design NLP a few rows depend on many variables (the core's
+rows and the moment's at a point, on every strap-on's states there; up to
+48 variables for six strap-ons), and they set the colouring of all 16,556
+rows: 55 sweeps, an 84,403-instruction Jacobian that took 1 s to build and
+63 ms per evaluation, at every IPOPT iteration.
 
 Here the graph is cut at its mapped model calls
 (:meth:`designer.design.pointwise.PointFunctions.at`, each with its
@@ -18,11 +18,15 @@ block-diagonal Jacobian ``D_k``)::
 
 The glue (collocation defects, the criteria's rows, the moment's squares,
 the jumps at releases) and the inputs ``I_k`` (the points' states, times
-and design parameters) are cheap scalar expressions once expanded; their
-partial Jacobians are built once in SX, the narrow rows by forward AD in
-few directions and the wide ones apart (:func:`sparse_jacobian`), and the
-products of sparse matrices are one SX function of the ``D_k``. The result
-equals CasADi's own Jacobian to rounding (tests/design/test_jacobian.py).
+and design parameters) are cheap expressions once the calls are cut out:
+the glue's rows depend on at most 6 of (x, Y) but for a few (a phase's
+start after a release), so its partial Jacobians are built once in SX,
+the narrow rows by forward AD in 6 directions and the wide ones apart
+(:func:`sparse_jacobian`); the inputs are linear in x, their Jacobian a
+constant matrix; the products are products of sparse matrices in MX. The
+result equals CasADi's own Jacobian to rounding
+(tests/unit/test_assembled_jacobian.py): 25 ms per evaluation for six
+strap-ons, built in 0.6 s.
 """
 
 from __future__ import annotations

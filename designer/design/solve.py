@@ -13,6 +13,14 @@
    :data:`BACKOFF_TRIES` times. ``verified`` means every margin is kept
    exactly; a design that is not is reported as such — never as a silent
    success.
+4. An optimum whose simulation separates in another event sequence than
+   the NLP's phases is transcribed again from that simulation (re-phased).
+   A large NLP's verified optimum is meanwhile polished on the simulator
+   in a second process (:mod:`designer.design.side_polish`).
+5. The simulator certifies the optimum (:mod:`designer.design.certificate`),
+   or finds a better design: the solve continues from it, by a new NLP or
+   by the polish on the simulator alone (or keeps the second process's
+   polish, when that is certified and better).
 """
 
 from __future__ import annotations
@@ -568,8 +576,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
                 previous = (sol, verification, verified)
                 if mesh.side is None and mesh.nlp.opti.nx >= side_polish.MIN_VARIABLES:
                     say("polishing this optimum on the simulator beside it (second process)")
-                    mesh.side = side_polish.SidePolish(problem, scenarios, sol.variables,
-                                           simulated_or_exact(spec, sol, verification))
+                    mesh.side = side_polish.SidePolish(
+                        problem, scenarios, sol.variables, simulated_or_exact(spec, sol, verification))
             mesh.start, warm = sol.variables, None
             mesh.rephases += 1
             mesh.rebuild()
