@@ -29,6 +29,7 @@ import functools
 import importlib
 import threading
 import time
+import weakref
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -578,6 +579,7 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
                     say("polishing this optimum on the simulator beside it (second process)")
                     mesh.side = side_polish.SidePolish(
                         problem, scenarios, sol.variables, simulated_or_exact(spec, sol, verification))
+                    weakref.finalize(mesh, mesh.side.close)  # stopped if the solve ends otherwise
             mesh.start, warm = sol.variables, None
             mesh.rephases += 1
             mesh.rebuild()
