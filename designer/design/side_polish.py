@@ -5,9 +5,9 @@ When an NLP's optimum separates in another event sequence, the solve
 re-phases and solves the NLP again (several seconds for a large design).
 The polish on the simulator alone (:func:`designer.design.certificate.polish`)
 could start from that optimum at once: in the six-strap-on design both
-routes end at the same certified optimum (277.36 and 277.24 N m), the
+routes end at the same certified optimum (277.31 and 277.23 N m), the
 re-phased NLP's only after a polish of its own (303.8 N m at its optimum,
-1.9 s of polish). So the polish of the first optimum runs beside the
+then 1.9 s of polish). So the polish of the first optimum runs beside the
 re-phased NLP, on the other core, and the solve keeps its certified design
 when it is better than the one its own polish would start from
 (:func:`designer.design.solve.solve`).
