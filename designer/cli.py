@@ -227,6 +227,8 @@ def _print_design(summary: dict, out: Path) -> None:
         nlp = ", ".join(f"{k} {v:.4f}" for k, v in sc["min_clearance_nlp"].items())
         sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
         print(f"  scenario {label(sc['values'] or {})}: min clearance NLP {nlp} m, simulation {sim} m")
+        if sc.get("separation_complete_sim") is False:
+            print(f"    INCONCLUSIVE window (not verified): {sc['completion_reason']}")
     s = summary["solver"]
     solves = len(summary.get("mesh_history", [])) or 1
     print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations"
@@ -250,6 +252,17 @@ def _print_simulation(summary: dict, out: Path) -> None:
         c = s["contact"]
         contact = f"{c['location']} at {c['time']:.4f} s ({c['criterion']})" if c else "none"
         print(f"  {s['number']:>8}  {cells:>24}  {contact}")
+    done = summary.get("completion") or {}
+    if done.get("complete") is False:
+        print(f"  INCONCLUSIVE: the separation was not over when the window ended at "
+              f"{summary['duration']:g} s: {done['reason']}")
+        if done.get("suggested_duration") is not None:
+            print(f"  a window that holds it: [problem] duration = {done['suggested_duration']:g} "
+                  f"(every strap-on past the vehicle's aft end)")
+    elif done.get("complete"):
+        print(f"  separation complete: every strap-on past the vehicle's aft end by "
+              f"{max(e['passed_time'] for e in done['strapons']):.3f} s, no closer after the window "
+              f"(continued to {done['checked_until']:g} s)")
     core = summary["core"]
     print(f"  peak mechanism moment on the core: {core['peak_disturbance_moment_magnitude']:.4g} N m")
     integ = summary["integration"]

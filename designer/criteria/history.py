@@ -139,6 +139,34 @@ def least_clearance(traj, criteria, margin: float) -> float:
     return float(worst)
 
 
+def _between(traj, name: str, j: int, start: float, stop: float):
+    """Criterion ``name``'s clearance of strap-on ``j`` at the nodes of
+    [``start``, ``stop``] (both ends included), and at any one time."""
+    module = criterion(name)
+    values = getattr(module, "values", None) or (lambda tr, ts: symbolic_values(tr, name, ts))
+    t = traj.nodes()
+    t = np.unique(np.concatenate([[start, stop], t[(t > start) & (t < stop)]]))
+    series = values(traj, t)[0][:, j - 1]
+    value_at = getattr(module, "value_at", None)
+    fun = ((lambda s: value_at(traj, s, j, None)) if value_at is not None else
+           (lambda s: float(values(traj, np.array([s]))[0][0, j - 1])))
+    return t, series, fun
+
+
+def least_between(traj, name: str, j: int, start: float, stop: float) -> tuple[float, float]:
+    """Least clearance of criterion ``name`` for strap-on ``j`` over
+    [``start``, ``stop``] of ``traj``, located between the nodes as
+    :func:`evaluate` locates a window's minimum: (time [s], clearance [m])."""
+    return _refined_minimum(*_between(traj, name, j, start, stop))
+
+
+def first_below(traj, name: str, j: int, start: float, stop: float, margin: float) -> float | None:
+    """First time in [``start``, ``stop``] that criterion ``name``'s
+    clearance of strap-on ``j`` falls below ``margin`` [s], or None."""
+    t, series, fun = _between(traj, name, j, start, stop)
+    return _first_crossing(t, series, margin, fun)
+
+
 def _bracket_min(t, series, i, fun):
     lo = t[max(i - 1, 0)]
     hi = t[min(i + 1, len(t) - 1)]
@@ -173,6 +201,42 @@ def _refined_minimum(t, series, fun):
     cands = sorted(_local_minima(series), key=lambda i: series[i])[:3]
     best = min((_bracket_min(t, series, i, fun) for i in cands), key=lambda r: r[1])
     return float(best[0]), float(best[1])
+
+
+PEAK_CANDIDATES = 0.2
+"""Sampled local maxima within this fraction of the sampled maximum are
+each refined between their neighbouring nodes (a lower sampled peak can be
+the higher one between samples)."""
+
+
+def refined_peaks(t, series, fun) -> list[tuple[float, float]]:
+    """The history's peaks located between its nodes, as the minima are.
+
+    Every sampled local maximum within :data:`PEAK_CANDIDATES` of the
+    sampled maximum is refined by a bounded search between its neighbouring
+    nodes (``fun(s)`` the value at one time); a refined value never falls
+    below its sample.
+
+    Returns
+    -------
+    list of (time [s], value)
+        One per candidate, the highest first.
+    """
+    series = np.asarray(series, dtype=float)
+    top = float(series.max())
+    floor = top - PEAK_CANDIDATES * abs(top)
+    cands = [i for i in _local_minima(-series) if series[i] >= floor]
+    out = []
+    for i in cands:
+        tm, v = _bracket_min(t, -series, i, lambda s: -fun(s))
+        out.append((float(tm), -float(v)))
+    return sorted(out, key=lambda r: -r[1])
+
+
+def refined_maximum(t, series, fun) -> tuple[float, float]:
+    """Maximum of a history over its window, located between the nodes:
+    (time [s], value) (:func:`refined_peaks`)."""
+    return refined_peaks(t, series, fun)[0]
 
 
 def _first_crossing(t, series, margin, fun):

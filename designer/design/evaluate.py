@@ -20,7 +20,7 @@ from designer.criteria import history
 from designer.criteria.excursion import excursion_history
 from designer.design.nlp import expand_linked, surface_gap
 from designer.model.metrics import strapon_impulse, strapon_spring_energy
-from designer.simulation.metrics import moment_rms
+from designer.simulation.metrics import disturbance_peaks, moment_rms
 from designer.simulation.trajectory import compiled_model, integrate
 
 
@@ -130,7 +130,7 @@ class Evaluator:
                 out.append(float(1.0 - np.abs(w).max() / c.max_final_rate))
                 labels.append(("max_final_rate", j, "relative"))
         if c.max_core_moment is not None:
-            peak = traj.core_moment(traj.nodes()).max()
+            peak = disturbance_peaks(traj, traj.nodes())[0][1]
             out.append(float(1.0 - peak / c.max_core_moment))
             labels.append(("max_core_moment", None, "relative"))
         if c.min_excursion_deg is not None:
@@ -168,6 +168,12 @@ class Evaluator:
             for key in dict.fromkeys(m.tobytes() for m in modes):
                 sel = np.all(modes == np.frombuffer(key, dtype=modes.dtype), axis=1)
                 out[key] = max(out.get(key, -np.inf), float(M[sel].max()))
+        # the peaks between the nodes (docs/design.md): each raises its mode's piece
+        for tp, value in disturbance_peaks(traj, t):
+            for m in (traj.mode[step(max(tp - 1e-12, 0.0))], traj.mode[step(tp)]):
+                key = m.tobytes()
+                if key in out:
+                    out[key] = max(out[key], value)
         return out
 
 

@@ -172,8 +172,12 @@ def simulated_or_exact(spec, sol, verification) -> float:
 
 
 def _kept(result, spec, margin) -> bool:
-    """Whether a re-simulation keeps every margin of the design's criteria."""
-    return min(_min_clearances(result)[c] for c in spec.criteria) >= margin
+    """Whether a re-simulation keeps every margin of the design's criteria,
+    over a separation that is over when its window ends (an inconclusive
+    window verifies nothing, docs/conventions.md §3)."""
+    done = result.summary.get("completion") or {}
+    return min(_min_clearances(result)[c] for c in spec.criteria) >= margin and \
+        done.get("complete") is not False
 
 
 def _excursion_shortfall(verification, spec) -> float:
@@ -616,8 +620,8 @@ def spec_optimum(problem, sol):
 def _simulate_design(problem, scenarios, values: dict) -> list:
     """Trajectories of the design ``values`` (name -> value), one per scenario."""
     paths = expand_linked(problem.design.variables, values)
-    return [simulate(problem, values={**paths, **sc}, estimate_error=False).trajectory_solution
-            for sc in scenarios]
+    return [simulate(problem, values={**paths, **sc}, estimate_error=False,
+                     check_completion=False).trajectory_solution for sc in scenarios]
 
 
 def _sequence(nlp) -> tuple:
@@ -647,6 +651,10 @@ def _summary(problem, spec, sol: NLPSolution, scenarios, verification, verified,
             entry["margin_kept_sim"] = bool(min(sim[c] for c in spec.criteria) >= margin)
             entry["peak_core_moment_sim"] = verification[i].summary["core"][
                 "peak_disturbance_moment_magnitude"]
+            done = verification[i].summary.get("completion") or {}
+            entry["separation_complete_sim"] = done.get("complete")
+            if done.get("complete") is False:
+                entry["completion_reason"] = done["reason"]
         scen.append(entry)
     bounds = {}
     for path, (lo, up, side) in sol.bound_multipliers.items():

@@ -10,7 +10,14 @@ import math
 
 import numpy as np
 
-from designer.model.metrics import moment_magnitude, strapon_impulse, strapon_spring_energy
+from designer.criteria.history import refined_peaks
+from designer.model.metrics import (
+    DISTURBANCE_FORCE,
+    DISTURBANCE_MOMENT,
+    moment_magnitude,
+    strapon_impulse,
+    strapon_spring_energy,
+)
 from designer.simulation.trajectory import event_time
 
 GAUSS_POINTS = 3
@@ -51,6 +58,53 @@ def moment_rms(traj, nodes: np.ndarray) -> float:
     square = moment_magnitude(traj.evaluate("disturbance", t.ravel())[0]).reshape(t.shape) ** 2
     integral = float(np.sum(half[:, None] * w[None, :] * square))
     return math.sqrt(integral / (end - edges[0]))
+
+
+def disturbance_peaks(traj, nodes: np.ndarray, disturbance: np.ndarray | None = None,
+                      of=moment_magnitude) -> list[tuple[float, float]]:
+    """Peaks of a function of the mechanism's reaction on the core, located
+    in continuous time (between the history's nodes, as the clearance
+    minima are: :func:`designer.criteria.history.refined_peaks`).
+
+    Parameters
+    ----------
+    traj : designer.simulation.trajectory.Trajectory
+    nodes : ndarray (M,)
+        Node times of the disturbance history [s] (``traj.nodes()``).
+    disturbance : ndarray (M, 6), optional
+        The ``disturbance`` output at the nodes (force [N], moment [N m],
+        core body axes), when already evaluated.
+    of : callable
+        Rows (K, 6) -> values (K,); the moment's magnitude |M| [N m] by
+        default.
+
+    Returns
+    -------
+    list of (time [s], value)
+        The highest first.
+    """
+    if disturbance is None:
+        disturbance = traj.evaluate("disturbance", nodes)[0]
+    fun = lambda s: float(of(traj.evaluate("disturbance", [s])[0])[0])  # noqa: E731
+    return refined_peaks(nodes, of(disturbance), fun)
+
+
+def disturbance_summary(traj, nodes: np.ndarray, disturbance: np.ndarray) -> dict:
+    """``summary.json``'s peaks of the reaction on the core, each located
+    in continuous time: ``peak_disturbance_moment`` (largest |M_i| per
+    component, N m), ``..._magnitude`` (|M|) and ``..._time`` [s], and the
+    same of the force (N)."""
+    out: dict = {}
+    for name, rows in (("moment", DISTURBANCE_MOMENT), ("force", DISTURBANCE_FORCE)):
+        comps = [disturbance_peaks(traj, nodes, disturbance,
+                                   lambda D, k=k, rows=rows: np.abs(np.asarray(D)[:, rows][:, k]))[0][1]
+                 for k in range(3)]
+        t_peak, peak = disturbance_peaks(traj, nodes, disturbance,
+                                         lambda D, rows=rows: np.linalg.norm(np.asarray(D)[:, rows], axis=1))[0]
+        out[f"peak_disturbance_{name}"] = comps
+        out[f"peak_disturbance_{name}_magnitude"] = peak
+        out[f"peak_disturbance_{name}_time"] = t_peak
+    return out
 
 
 def thruster_impulse(model, p: np.ndarray, end: float) -> float:

@@ -12,12 +12,13 @@ import numpy as np
 from designer.criteria import excursion, history, zone
 from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
-from designer.model.metrics import DISTURBANCE_FORCE, DISTURBANCE_MOMENT, moment_magnitude
 from designer.model.rotations import rot_x
 from designer.model.state import ROW_ANGLES, ROW_RATES, VELOCITY
 from designer.problem.load import with_values
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
+from designer.simulation import completion
+from designer.simulation.metrics import disturbance_summary
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
 TRAJECTORY_COLUMNS = ["x1", "x2", "x3", "theta1", "theta2", "theta3",
@@ -128,7 +129,7 @@ class SimulationResult:
 
 
 def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = True,
-             values: dict | None = None) -> SimulationResult:
+             values: dict | None = None, check_completion: bool = True) -> SimulationResult:
     """Simulate a separation and evaluate its clearances.
 
     Parameters
@@ -166,7 +167,7 @@ def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = Tru
         fine = integrate(compiled, p, rtol)
         error = position_difference(traj, fine)
         traj = fine
-    result = _result(problem, traj, error, rtol)
+    result = _result(problem, traj, error, rtol, compiled if check_completion else None)
     _require_finite(result)
     return result
 
@@ -209,7 +210,8 @@ def _position_columns(model) -> list[int]:
         cols += [s, s + 1, s + 2]
     return cols
 
-def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> SimulationResult:
+def _result(problem, traj: Trajectory, error: float | None, rtol: float,
+            compiled=None) -> SimulationResult:
     model = traj.model
     margin = problem.clearance.margin
     rows = traj.evaluate("outputs", traj.samples)[0]
@@ -240,22 +242,23 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float) -> Simu
         entry["final"] = _final_state(traj, j)
         strapons.append(entry)
 
-    force, moment = dist[:, DISTURBANCE_FORCE], dist[:, DISTURBANCE_MOMENT]
-    peak_F = np.max(np.abs(force), axis=0)
-    peak_M = np.max(np.abs(moment), axis=0)
+    outcome = "collision" if any_hit else "clear"
+    complete = None
+    if compiled is not None and any_hit:
+        complete = dict(completion.NOT_NEEDED)
+    elif compiled is not None:
+        complete = completion.check(problem, compiled, traj, clearances, rtol)
+        if not complete["complete"]:
+            outcome = "inconclusive"  # clear so far, but the separation was not over
     summary = {
         "problem": problem.name,
-        "outcome": "collision" if any_hit else "clear",
+        "outcome": outcome,
         "criteria": list(problem.clearance.criteria),
         "margin": margin,
         "duration": traj.end,
         "strapons": strapons,
-        "core": {
-            "peak_disturbance_moment": peak_M.tolist(),
-            "peak_disturbance_moment_magnitude": float(np.max(moment_magnitude(dist))),
-            "peak_disturbance_force": peak_F.tolist(),
-            "peak_disturbance_force_magnitude": float(np.max(np.linalg.norm(force, axis=1))),
-        },
+        "core": disturbance_summary(traj, nodes, dist),
+        "completion": complete,
         "events": traj.events,
         "integration": {
             "method": "DOP853 with dense output; events located by Brent's method",

@@ -548,13 +548,13 @@ def print_comparison(document: dict, out: Path) -> None:
     runs = sum(len(d["scenarios"]) for d in document["designs"])
     print(f"comparison of {len(document['designs'])} designs, {runs} runs "
           f"(minimum clearance in m per criterion; core moment in N m)")
-    head = (f"  {'design':<28} {'scenario':<26} {'outcome':<9}"
+    head = (f"  {'design':<28} {'scenario':<26} {'outcome':<12}"
             + "".join(f" {c[:10]:>10}" for c in crit)
             + f" {'peak M':>10} {'RMS M':>10} {'impulse':>10} {'energy':>10}")
     print(head + "   (impulse N s, energy J)")
     for row in table_rows(document):
         cells = "".join(f" {_num(row[f'min_clearance_{c}_m'], '.4f'):>10}" for c in crit)
-        print(f"  {row['design'][:28]:<28} {row['scenario'][:26]:<26} {row['outcome']:<9}{cells}"
+        print(f"  {row['design'][:28]:<28} {row['scenario'][:26]:<26} {row['outcome']:<12}{cells}"
               f" {_num(row['core_moment_peak_Nm'], '.4g'):>10}"
               f" {_num(row['core_moment_rms_Nm'], '.4g'):>10}"
               f" {_num(row['impulse_Ns'], '.6g'):>10} {_num(row['spring_energy_J'], '.6g'):>10}")
