@@ -9,6 +9,7 @@ file (nothing written), 1 anything else.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -38,6 +39,21 @@ def _count(least: int, most: float | None = None):
         if value < least or (most is not None and value > most):
             upper = f" and at most {limits.number(most)}" if most is not None else ""
             raise argparse.ArgumentTypeError(f"must be at least {least}{upper} (got {value})")
+        return value
+
+    return parse
+
+
+def _power_of_two(least: int, most: int):
+    """An argparse type: a power of two in ``[least, most]`` (Saltelli's
+    design of Sobol' points keeps its balance only then)."""
+    count = _count(least, most)
+
+    def parse(text: str) -> int:
+        value = count(text)
+        if value & (value - 1):
+            raise argparse.ArgumentTypeError(
+                f"must be a power of 2 (got {value}; nearest {2 ** round(math.log2(value))})")
         return value
 
     return parse
@@ -150,7 +166,7 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--method", choices=("plain", "form", "importance", "subset"), default="plain",
                     help="plain sampling (default), or a rare-event estimator (OpenTURNS) writing "
                          "rare_event.json (docs/reliability.md)")
-    mc.add_argument("--sobol", type=_count(16, 2 ** 16), default=None, metavar="N",
+    mc.add_argument("--sobol", type=_power_of_two(16, 2 ** 16), default=None, metavar="N",
                     help="also Sobol indices of the clearance and of contact from N (Q + 2) "
                          "separations (SALib; N a power of 2)")
 
@@ -391,7 +407,15 @@ def _montecarlo(problem, args) -> int:
         from designer.studies.sensitivity import sobol_indices
 
         result.document["sensitivity"] = sobol_indices(problem, args.sobol, seed=result.document["seed"])
-    _save_and_report(result, result.document, args, out, print_montecarlo)
+
+    def printer(doc: dict, folder: Path) -> None:
+        print_montecarlo(doc, folder)
+        if doc.get("sensitivity"):
+            from designer.studies.sensitivity import sensitivity_lines
+
+            print("\n".join(sensitivity_lines(doc["sensitivity"])))
+
+    _save_and_report(result, result.document, args, out, printer)
     return 0
 
 

@@ -14,13 +14,39 @@ from designer.design.evaluate import Evaluator
 from designer.problem.scenarios import label
 
 ACTIVE_TOL = 1e-4
-"""A condition within this of its bound (m, or relative to the bound) is active."""
+"""A condition within this of its bound (m, or relative to the bound) is
+active when the NLP gives it no multiplier (a design the simulator's polish
+found)."""
+MULTIPLIER_TOL = 1e-6
+"""A multiplier is nonzero when moving the bound by 1 % of itself (at least
+by 0.01 of its unit) would change the objective by more than this fraction
+of it: the condition binds, whatever its slack (a back-off can lift a
+clearance above its margin while the margin still drives the design)."""
 
 _UNITS = {"clearance_margin": "m", "final_radial_gap": "m", "max_final_rate": "rad/s",
           "max_core_moment": "N m", "min_excursion_deg": "deg"}
+_OBJECTIVE_UNITS = {"total_impulse": "N s", "spring_energy": "J", "core_moment_peak": "N m",
+                    "core_moment_rms": "N m", "max_min_clearance": "m"}
 
 
-def conditions_report(problem, scenarios: list[dict], values: dict, multipliers: dict) -> list:
+def binds(multiplier: float | None, slack: float, bound: float, objective: float) -> bool:
+    """Whether a condition is active: its NLP multiplier is nonzero
+    (:data:`MULTIPLIER_TOL`), or, without one, it is within
+    :data:`ACTIVE_TOL` of its bound."""
+    if multiplier is None:
+        return bool(slack <= ACTIVE_TOL)
+    change = abs(multiplier) * max(0.01 * abs(bound), 0.01)
+    return bool(change > MULTIPLIER_TOL * max(abs(objective), 1e-12))
+
+
+def multiplier_unit(objective: str, unit: str) -> str:
+    """Unit of d(objective)/d(bound): the objective's per the bound's."""
+    top = _OBJECTIVE_UNITS.get(objective, "")
+    return f"{top} per {unit}" if unit != "relative" else f"{top} per unit of the relative bound"
+
+
+def conditions_report(problem, scenarios: list[dict], values: dict, multipliers: dict,
+                      objective: float = 0.0) -> list:
     """Every condition of the design ``values`` (name -> value), simulated.
 
     Parameters
@@ -35,7 +61,9 @@ def conditions_report(problem, scenarios: list[dict], values: dict, multipliers:
     list of dict
         ``condition``, ``scenario`` (index), ``strapon`` (None for the
         core's), ``bound`` and ``value`` (in ``unit``), ``active``,
-        ``multiplier`` (objective units per unit of the bound, or None).
+        ``multiplier`` (objective units per unit of the bound, or None),
+        ``multiplier_unit``. ``objective`` is the design's objective value,
+        the scale against which a multiplier is nonzero (:func:`binds`).
     """
     spec = problem.design
     ev = Evaluator(problem, scenarios)
@@ -54,8 +82,9 @@ def conditions_report(problem, scenarios: list[dict], values: dict, multipliers:
         mult = multipliers.get((s, name, j))
         out.append({"condition": name, "scenario": s, "strapon": j, "bound": bound,
                     "value": float(value), "unit": _UNITS[name],
-                    "active": bool(c <= ACTIVE_TOL),
-                    "multiplier": mult})
+                    "active": binds(mult, c, bound, objective),
+                    "multiplier": mult,
+                    "multiplier_unit": multiplier_unit(spec.objective, _UNITS[name])})
     return out
 
 
@@ -83,7 +112,8 @@ def lines(summary: dict) -> list[str]:
         active = [c for c in rows if c["active"]]
         where = _where(tight, scenarios)
         mult = [c["multiplier"] for c in active if c["multiplier"] is not None]
-        m = f", d(objective)/d(bound) = {sum(mult):.4g}" if mult else ""
+        unit = active[0].get("multiplier_unit", "") if active else ""
+        m = f", d(objective)/d(bound) = {sum(mult):.4g} {unit}".rstrip() if mult else ""
         state = f"active in {len(active)} of {len(rows)}" if active else "inactive"
         out.append(f"  {name} (bound {tight['bound']:g} {tight['unit']}): tightest "
                    f"{tight['value']:.4f} {tight['unit']} ({where}); {state}{m}")
@@ -102,4 +132,4 @@ def _where(c: dict, scenarios: list) -> str:
     return f"{who}scenario {label(values or {})}"
 
 
-__all__ = ["conditions_report", "lines", "ACTIVE_TOL"]
+__all__ = ["conditions_report", "lines", "binds", "multiplier_unit", "ACTIVE_TOL", "MULTIPLIER_TOL"]

@@ -407,7 +407,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     summary["start"] = start_report
     if verification:
         summary["conditions"] = conditions_report(problem, scenarios, sol.variables,
-                                                  sol.condition_multipliers)
+                                                  sol.condition_multipliers, objective=sol.objective)
     if mesh.side is not None:
         mesh.side.close()  # done, or not wanted
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))

@@ -4,16 +4,27 @@ contact indicator to every dispersed quantity (``designer montecarlo
 
 The indices are Saltelli's estimators (first order S1 and total ST, with
 bootstrap 95 % intervals) from SALib, the kept library of global
-sensitivity analysis, on a Sobol' sequence of N (Q + 2) points of the
-dispersions' independent scores (Q quantities). Each point is one
-separation evaluated by the batch evaluator, in blocks. The inputs are the
-independent scores before the correlation of ``[dispersions.correlation]``
-(Sobol indices need independent inputs): correlated quantities share theirs.
+sensitivity analysis, on a Sobol' sequence of N (G + 2) points of the
+dispersions' independent scores. Each point is one separation evaluated by
+the batch evaluator, in blocks.
+
+Sobol indices need independent inputs, and the dispersed quantities of a
+``[dispersions.correlation]`` block are not. The quantities are therefore
+split into *groups*: the connected blocks of the correlation (a quantity
+correlated with no other is a group of its own), G of them. A group's
+physical values are a one-to-one function of its independent scores (the
+Cholesky factor of its block), so a group's index over its scores *is* the
+index of its physical quantities: the part of the output's variance due to
+that group, the same whatever the order of the quantities in the file. A
+quantity of a correlated block has no index of its own (the variance its
+correlated partners carry cannot be shared out without a convention); the
+group is reported under its quantities' names joined by " + ".
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 from scipy import special
@@ -51,8 +62,13 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     start = time.perf_counter()
     spec = problem.dispersion_spec()
     names = spec.paths
-    design = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
-    X = sample.sample(design, int(base_samples), calc_second_order=False, seed=seed)
+    groups = correlation_groups(names, spec.correlation)
+    design = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names),
+              "groups": groups}
+    labels = list(dict.fromkeys(groups))  # SALib's order: first appearance
+    with warnings.catch_warnings():  # SALib's advice on N is the caller's check (a power of 2)
+        warnings.simplefilter("ignore")
+        X = sample.sample(design, int(base_samples), calc_second_order=False, seed=seed)
     u = special.ndtri(np.clip(X, 1e-12, 1 - 1e-12)).T  # uniform -> independent normal scores
     criteria, _ = batch_criteria(problem)
     evaluator = BatchEvaluator(problem, criteria, threads=2)
@@ -64,15 +80,62 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
         raise ValueError("the batch evaluator gave a non-finite clearance")
     out = {"method": "Saltelli (SALib), first-order and total indices, bootstrap 95 % intervals",
            "base_samples": int(base_samples), "separations": int(len(worst)), "seed": int(seed),
-           "inputs": "independent normal scores of the dispersed quantities (before correlation)"}
+           "inputs": "groups of dispersed quantities: each block of correlated quantities is one "
+                     "group (its index is that of its physical values), every other quantity its own",
+           "groups": {label: [n for n, g in zip(names, groups) if g == label] for label in labels}}
+    wide = []
     contact = (worst < problem.clearance.margin).astype(float)
     for key, y in (("min_clearance", worst), ("contact", contact)):
         if np.ptp(y) == 0.0:
             out[key] = None  # constant output: no variance to share
             continue
-        si = analyze.analyze(design, y, calc_second_order=False, conf_level=0.95, seed=seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            si = analyze.analyze(design, y, calc_second_order=False, conf_level=0.95, seed=seed)
         out[key] = {name: {"S1": float(si["S1"][k]), "S1_conf": float(si["S1_conf"][k]),
                            "ST": float(si["ST"][k]), "ST_conf": float(si["ST_conf"][k])}
-                    for k, name in enumerate(names)}
+                    for k, name in enumerate(labels)}
+        wide += [f"{key} {name}" for name, v in out[key].items()
+                 if max(v["S1_conf"], v["ST_conf"]) > max(abs(v["S1"]), abs(v["ST"]))]
+    out["warnings"] = ([f"intervals wider than the indices ({', '.join(wide)}): N = {base_samples} "
+                        "is too small to rank these inputs; use a larger --sobol N"] if wide else [])
     out["wall_time_s"] = time.perf_counter() - start
+    return out
+
+
+def correlation_groups(names: list[str], correlation: np.ndarray) -> list[str]:
+    """Each quantity's group label: the connected block of the correlation
+    matrix it belongs to (nonzero off-diagonal coefficients link two
+    quantities), named by its quantities joined by " + " in file order."""
+    Q = len(names)
+    root = list(range(Q))
+
+    def find(i: int) -> int:
+        while root[i] != i:
+            i = root[i]
+        return i
+
+    for a in range(Q):
+        for b in range(a + 1, Q):
+            if correlation[a, b] != 0.0:
+                root[find(b)] = find(a)
+    members: dict[int, list[str]] = {}
+    for i in range(Q):
+        members.setdefault(find(i), []).append(names[i])
+    return [" + ".join(members[find(i)]) for i in range(Q)]
+
+
+def sensitivity_lines(sensitivity: dict, top: int = 3) -> list[str]:
+    """The console's lines of a ``sensitivity`` entry: the leading total
+    indices of contact and of the least clearance, with their intervals,
+    and any warning."""
+    out = []
+    for key, what in (("contact", "contact"), ("min_clearance", "least clearance")):
+        entry = sensitivity.get(key)
+        if not entry:
+            continue
+        ranked = sorted(entry.items(), key=lambda kv: -kv[1]["ST"])[:top]
+        cells = "; ".join(f"{name} {v['ST']:.2f} +/- {v['ST_conf']:.2f}" for name, v in ranked)
+        out.append(f"  Sobol total indices of {what} (leading {len(ranked)}): {cells}")
+    out += [f"  warning: {w}" for w in sensitivity.get("warnings", [])]
     return out
