@@ -71,6 +71,7 @@ import casadi as ca
 import numpy as np
 
 from designer import criteria as clearance
+from designer.criteria import passage as passage_criterion
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
 from designer.model.symmetry import Reduction, whole_ring
@@ -101,6 +102,12 @@ SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release
 """Parameters that :func:`designer.simulation.trajectory.schedule` reads for the time events."""
 MOMENT = "core_moment"
 """Internal channel name of the core moment (observed as -|M|, a minimum)."""
+PASSAGE = "aft_passage"
+"""Internal channel name of :mod:`designer.criteria.passage` (positive once a
+strap-on is past the vehicle's aft end): observed for the completion test."""
+MASKED = np.inf
+"""The clearance of a masked sample (after the strap-on's passage): never a
+minimum, and no parabola through it refines one (its vertex is NaN)."""
 """Parameters with one entry per strap-on: the ring is symmetric only when
 they are equal."""
 _MERGE = 1e-12
@@ -135,6 +142,14 @@ class BatchResult:
     core_moment_peak : ndarray (n,) or None
         Peak magnitude of the mechanism's moment on the core over the
         window (Eq. 14b) [N m], when the evaluator tracks it.
+    passage_final : ndarray (n, S) or None
+        :mod:`designer.criteria.passage` at the end of the window [m]
+        (positive: past the vehicle's aft end), when the evaluator
+        observes it.
+    inconclusive : ndarray (n,) or None
+        True where no criterion falls below the margin in the window but
+        the separation was not over when it ended
+        (:mod:`designer.batch.completion`); None when not tested.
     """
 
     criteria: list
@@ -145,6 +160,8 @@ class BatchResult:
     margin: float
     final_clearance: dict = field(default_factory=dict)
     core_moment_peak: np.ndarray | None = None
+    passage_final: np.ndarray | None = None
+    inconclusive: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -177,23 +194,27 @@ class BatchResult:
                         "min_clearance": {c: float(self.min_clearance[c][i, col]) for c in crit},
                         "min_clearance_time": {c: float(self.min_time[c][i, col]) for c in crit},
                         "first_below": {c: _nan_none(self.first_below[c][i, col]) for c in crit}})
-        return {"outcome": "collision" if self.collision[i] else "clear", "strapons": out}
+        outcome = "collision" if self.collision[i] else \
+            ("inconclusive" if self.inconclusive is not None and self.inconclusive[i] else "clear")
+        return {"outcome": outcome, "strapons": out}
 
     @staticmethod
     def concatenate(parts: list["BatchResult"]) -> "BatchResult":
         first = parts[0]
         cat = lambda name: {c: np.concatenate([getattr(r, name)[c] for r in parts])  # noqa: E731
                             for c in first.criteria}
-        moment = None if first.core_moment_peak is None else \
-            np.concatenate([r.core_moment_peak for r in parts])
+        joined = lambda name: None if getattr(first, name) is None else \
+            np.concatenate([getattr(r, name) for r in parts])  # noqa: E731
         return BatchResult(first.criteria, first.strapons, cat("min_clearance"), cat("min_time"),
-                           cat("first_below"), first.margin, cat("final_clearance"), moment)
+                           cat("first_below"), first.margin, cat("final_clearance"),
+                           joined("core_moment_peak"), joined("passage_final"), joined("inconclusive"))
 
     def take(self, index) -> "BatchResult":
         sub = lambda d: {c: v[index] for c, v in d.items()}  # noqa: E731
-        moment = None if self.core_moment_peak is None else self.core_moment_peak[index]
+        part = lambda v: None if v is None else v[index]  # noqa: E731
         return BatchResult(self.criteria, self.strapons, sub(self.min_clearance), sub(self.min_time),
-                           sub(self.first_below), self.margin, sub(self.final_clearance), moment)
+                           sub(self.first_below), self.margin, sub(self.final_clearance),
+                           part(self.core_moment_peak), part(self.passage_final), part(self.inconclusive))
 
 def _nan_none(v):
     return None if np.isnan(v) else float(v)
@@ -254,12 +275,20 @@ class BatchEvaluator:
     core_moment : bool
         Also track the peak magnitude of the mechanism's moment on the core
         (sampled and refined like a clearance); zero without springs.
+    passage : bool
+        Also observe :mod:`designer.criteria.passage`, for the completion
+        test (:mod:`designer.batch.completion`); ``passage_final`` of the
+        results. With ``mask_after_passage`` set, a strap-on's clearance
+        samples after its passage are masked (:data:`MASKED`): the minima
+        are then those of the separation up to its passage (the first
+        times below the margin and the end values are those of the masked
+        samples too).
     """
 
     def __init__(self, problem, criteria=None, *, margin: float | None = None,
                  step: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                  threads: int = 2, chunk: int = CHUNK, reduce: bool = True,
-                 core_moment: bool = False):
+                 core_moment: bool = False, passage: bool = False):
 
         self.problem = problem
         self.compiled = compiled_model(problem)
@@ -274,6 +303,12 @@ class BatchEvaluator:
         self.core_moment = bool(core_moment)
         # observed channels: the criteria, then -|M_core| (a minimum like them)
         self.channels = self.criteria + ([MOMENT] if self.core_moment and self.model.springs else [])
+        self.passage = bool(passage)
+        self.mask_after_passage = False
+        if self.passage:
+            self.channels.append(PASSAGE)
+            self._passage_function = passage_criterion.function(self.compiled)
+        self.continuation = None  # the completion test's own evaluator (batch.completion)
         self.step_report: dict = {}
         self._criterion_functions = {}
         for name in self.criteria:
@@ -704,6 +739,10 @@ class BatchEvaluator:
                 M = self.model.functions["disturbance"](xe, t, p, mode)[3:6]
                 rows += [-ca.norm_2(M)] * len(self._evaluated_strapons())
                 continue
+            if name == PASSAGE:
+                past = self._passage_function(xe, t, p, mode)
+                rows += [past[j - 1] for j in self._evaluated_strapons()]
+                continue
             c = self._criterion_functions[name](xe, t, p, mode)
             c = c[0] if isinstance(c, (list, tuple)) else c
             rows += [c[j - 1] for j in self._evaluated_strapons()]
@@ -871,10 +910,17 @@ class BatchEvaluator:
         """Minimum, its time and the first time below the margin of every row."""
         nS = len(self._evaluated_strapons())
         out_min, out_time, out_first, out_final = {}, {}, {}, {}
+        past = None
+        if self.mask_after_passage:
+            ip = self.channels.index(PASSAGE)
+            past = C[:, :, ip * nS:(ip + 1) * nS] > 0.0
         for ci, name in enumerate(self.channels):
             mins, tms, firsts = [], [], []
             for r in range(ci * nS, (ci + 1) * nS):
-                cmin, tmin, first = refine_samples(t, C[:, :, r], seg, self.margin)
+                c = C[:, :, r]
+                if past is not None and name in self.criteria:
+                    c = np.where(past[:, :, r - ci * nS], MASKED, c)
+                cmin, tmin, first = refine_samples(t, c, seg, self.margin)
                 mins.append(cmin)
                 tms.append(tmin)
                 firsts.append(first)
@@ -1014,7 +1060,12 @@ def _scatter(parts, n, ev) -> BatchResult:
         moment = -mins.pop(MOMENT)[:, 0] if MOMENT in mins else np.zeros(n)
         for d in (tms, firsts, finals):
             d.pop(MOMENT, None)
-    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment)
+    passed = None
+    if PASSAGE in ev.channels:
+        passed = finals.pop(PASSAGE)
+        for d in (mins, tms, firsts):
+            d.pop(PASSAGE)
+    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment, passed)
 
 def _root(t, d, i) -> float:
     """Zero of the samples ``d(t)`` between ``t[i]`` and ``t[i+1]``: of the
@@ -1045,9 +1096,13 @@ def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done:
                             for k in names[:3]], result.margin,
                           {c: np.full((n,) + v.shape[1:], np.nan)
                            for c, v in result.final_clearance.items()},
-                          None if result.core_moment_peak is None else np.full(n, np.nan))
+                          None if result.core_moment_peak is None else np.full(n, np.nan),
+                          None if result.passage_final is None else
+                          np.full((n,) + result.passage_final.shape[1:], np.nan))
     if result.core_moment_peak is not None:
         out.core_moment_peak[rows[done]] = result.core_moment_peak[done]
+    if result.passage_final is not None:
+        out.passage_final[rows[done]] = result.passage_final[done]
     for k in names:
         for c, v in getattr(result, k).items():
             getattr(out, k)[c][rows[done]] = v[done]

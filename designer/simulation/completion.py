@@ -19,8 +19,8 @@ would hold the whole separation (``suggested_duration``).
 
 A core with an infinite aft length has no aft end to pass: the strap-on
 must instead *escape*, its bounding sphere (radius √(l² + d²/4), l the
-longer of its two lengths) outside the core's cylinder by the margin and
-moving outward. That route is weaker than passage (a strap-on pushed back
+longer of its two lengths) outside the core's cylinder by the margin.
+That route is weaker than passage (a strap-on pushed back
 by its own thrust could return) and is documented as such.
 """
 
@@ -31,7 +31,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from designer.criteria import history
+from designer.criteria import history, passage
 from designer.simulation.trajectory import integrate
 
 CONTINUATION_FACTOR = 10.0
@@ -57,41 +57,12 @@ def continuation_limit(traj) -> float:
     return traj.end + max(CONTINUATION_FACTOR * duration, MIN_CONTINUATION)
 
 
-def aft_passage(traj, times) -> np.ndarray:
-    """How far each strap-on's solid lies aft of the vehicle's aft end (K, N) [m].
-
-    Positive when the strap-on has passed: the forward-most point of its
-    cylinder (length l_f forward and l_a aft of its centre of mass, diameter
-    d) is behind the plane of the vehicle's aft end, min(−L_a, h − l_a) in
-    core body axes (the core's aft face, and the aft faces of the ring at
-    height h). ``inf`` core lengths give −inf (never passed).
-    """
-    model, p = traj.model, traj.p
-    value = lambda path: model.value(p, path)  # noqa: E731
-    lf, la, d = value("strapons.forward_length"), value("strapons.aft_length"), value("strapons.diameter")
-    aft_end = min(-value("core.aft_length"), value("strapons.height") - la)
-    poses = traj.evaluate("poses", np.atleast_1d(times))[0]  # (K, N+1, 12)
-    axis = poses[:, 0, 3:6]  # the core's X1 in C
-    rel = poses[:, 1:, 0:3] - poses[:, :1, 0:3]
-    along = np.einsum("knc,kc->kn", rel, axis)
-    cos = np.clip(np.einsum("knc,kc->kn", poses[:, 1:, 3:6], axis), -1.0, 1.0)
-    front = along + np.maximum(lf * cos, -la * cos) + 0.5 * d * np.sqrt(1.0 - cos ** 2)
-    return aft_end - front
-
-
-def escape(traj, times, margin: float) -> np.ndarray:
-    """Lateral room of each strap-on's bounding sphere outside the core's
-    cylinder, beyond the margin (K, N) [m]; the escape route of an
-    infinite core."""
-    model, p = traj.model, traj.p
-    value = lambda path: model.value(p, path)  # noqa: E731
-    reach = math.hypot(max(value("strapons.forward_length"), value("strapons.aft_length")),
-                       0.5 * value("strapons.diameter"))
-    poses = traj.evaluate("poses", np.atleast_1d(times))[0]
-    axis = poses[:, 0, 3:6]
-    rel = poses[:, 1:, 0:3] - poses[:, :1, 0:3]
-    lateral = rel - np.einsum("knc,kc->kn", rel, axis)[:, :, None] * axis[:, None, :]
-    return np.linalg.norm(lateral, axis=2) - 0.5 * value("core.diameter") - reach - margin
+def passage_values(traj, times) -> np.ndarray:
+    """:mod:`designer.criteria.passage` at ``times`` (K, N) [m]: how far each
+    strap-on is past the vehicle's aft end (or, for an infinite core, its
+    escape room); positive once it has passed."""
+    passage.function(traj.compiled)
+    return traj.evaluate(passage.NAME, np.atleast_1d(np.asarray(times, dtype=float)))[0]
 
 
 def _first_time(traj, f, start: float, column: int) -> float | None:
@@ -137,9 +108,9 @@ def check(problem, compiled, traj, clearances: dict, rtol: float) -> dict:
     """
     model, margin = traj.model, problem.clearance.margin
     T = traj.end
-    infinite = math.isinf(model.value(traj.p, "core.aft_length"))
+    infinite = model.value(traj.p, "core.aft_length") >= passage.INFINITE
     route = "escape" if infinite else "aft_passage"
-    test = (lambda tr, ts: escape(tr, ts, margin)) if infinite else aft_passage
+    test = passage_values
     limit = continuation_limit(traj)
     index = model.index["problem.duration"]
     length = max(FIRST_CONTINUATION, model.value(traj.p, "problem.duration"))
@@ -199,4 +170,4 @@ def _strapons(numbers: list[int]) -> str:
             "strap-ons " + ", ".join(str(j) for j in numbers))
 
 
-__all__ = ["aft_passage", "check", "continuation_limit", "escape"]
+__all__ = ["check", "continuation_limit", "passage_values"]

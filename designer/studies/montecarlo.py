@@ -44,6 +44,7 @@ from scipy import stats
 from tqdm import tqdm
 
 from designer import criteria as clearance
+from designer.batch.completion import inconclusive
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import NonFiniteError, ProblemError
 from designer.model.symmetry import breaks_symmetry
@@ -200,7 +201,7 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
            "reduce": _reducible(spec), "threads": engine.threads}
 
     evaluator = BatchEvaluator(problem, criteria, core_moment=True, threads=engine.threads,
-                               reduce=job["reduce"])
+                               reduce=job["reduce"], passage=True)
     if step is None:
         step = evaluator.choose_step(spec.draw(seed, 0, min(n, STEP_SAMPLES)))
     evaluator.step = job["step"] = float(step)
@@ -285,7 +286,9 @@ def _block_task(job: dict, b: int) -> dict:
     start, stop = b * job["block"], min(job["samples"], (b + 1) * job["block"])
     values = ev.problem.dispersion_spec().draw(job["seed"], start, stop)
     res = ev.evaluate(values, step=job["step"])
-    out = {"core_moment_peak": res.core_moment_peak}
+    # clear in the window is not clear until the separation is over
+    out = {"core_moment_peak": res.core_moment_peak,
+           "inconclusive": inconclusive(ev, ev.parameter_matrix(values), res).astype(float)}
     for c in job["criteria"]:
         mins = res.min_clearance[c]
         col = np.argmin(mins, axis=1)
@@ -303,7 +306,7 @@ def _worker_evaluator(job: dict):
 
         problem = problem_from_dict(job["problem"], source=job["source"])
         ev = BatchEvaluator(problem, job["criteria"], core_moment=True, threads=job["threads"],
-                            reduce=job["reduce"], step=job["step"])
+                            reduce=job["reduce"], step=job["step"], passage=True)
         _EVALUATORS.clear()  # one job at a time per process
         _EVALUATORS[job["key"]] = ev
     return ev
@@ -318,7 +321,7 @@ def _block_length(b: int, block: int, n: int) -> int:
     return max(0, min(n, (b + 1) * block) - b * block)
 
 def _empty_arrays(criteria, n) -> dict:
-    out = {"core_moment_peak": np.full(n, np.nan)}
+    out = {"core_moment_peak": np.full(n, np.nan), "inconclusive": np.full(n, np.nan)}
     for c in criteria:
         for k in ("min", "time", "first"):
             out[f"{k}_{c}"] = np.full(n, np.nan)
@@ -351,6 +354,8 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
         per[c] = {"collisions": k, "p_collision": k / n, "ci95": list(clopper_pearson(k, n)),
                   "min_clearance_quantiles": _quantiles(arrays[f"min_{c}"])}
     k_any = int(np.sum(worst < margin))
+    open_ = (arrays["inconclusive"] > 0.5) & (worst >= margin)
+    k_open = int(np.sum(open_))
     moment = arrays["core_moment_peak"]
     doc = {
         "problem": problem.name,
@@ -361,6 +366,10 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
         "collisions": k_any,
         "p_collision": k_any / n,
         "ci95": list(clopper_pearson(k_any, n)),
+        # counted apart: no contact in the window, but the separation was not over
+        "inconclusive": k_open,
+        "p_not_clear": (k_any + k_open) / n,
+        "ci95_not_clear": list(clopper_pearson(k_any + k_open, n)),
         "confidence": CONFIDENCE,
         "interval": "Clopper-Pearson (exact binomial)",
         "per_criterion": per,
@@ -476,6 +485,10 @@ def print_montecarlo(doc: dict, out: Path) -> None:
           f"{', '.join(doc['criteria'])}, margin {doc['margin']:g} m")
     print(f"  P(collision) = {doc['p_collision']:.4g}  ({doc['collisions']} of {doc['samples']}); "
           f"95 % interval [{lo:.3g}, {hi:.3g}]")
+    if doc.get("inconclusive"):
+        lo2, hi2 = doc["ci95_not_clear"]
+        print(f"  INCONCLUSIVE: {doc['inconclusive']} samples clear in their window but not over when it "
+              f"ended (not successes): P(not clear) = {doc['p_not_clear']:.4g}, 95 % [{lo2:.3g}, {hi2:.3g}]")
     for c, v in doc["per_criterion"].items():
         print(f"    {c:<11} {v['collisions']:>7} collisions, 95 % [{v['ci95'][0]:.3g}, "
               f"{v['ci95'][1]:.3g}]")

@@ -67,7 +67,7 @@ def test_passage_is_where_the_nose_meets_the_aft_plane(example1):
     """At the located passage time the strap-on's forward-most point is on
     the plane of the core's aft face (to 1e-6 m): the function whose root
     it is, evaluated independently from the poses."""
-    from designer.simulation.completion import aft_passage
+    from designer.simulation.completion import passage_values as aft_passage
 
     res = example1[1]
     t_pass = res.summary["completion"]["strapons"][0]["passed_time"]
