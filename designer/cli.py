@@ -317,10 +317,11 @@ def _solve_reliable(problem, args, out: Path) -> int:
         print("\n".join(reliability_lines(result.summary)))
     s = result.summary
     if s["status"] != "optimal" or not s["verified"] or not s["reliability"]["certified"]:
-        best = s["reliability"]["best_upper_bound"]
+        last = s["reliability"]["last_upper_bound"]
         print(f"error: the requirement P(contact) <= {s['reliability']['max_probability']:g} at "
               f"{s['reliability']['confidence']:.0%} confidence is not certified"
-              + (f" (best upper bound reached {best:.3g})" if best is not None else "")
+              + (f" (upper bound of the last design assessed, iteration {last['iteration']}: "
+                 f"{last['upper_bound']:.3g})" if last is not None else "")
               + "; see design.json", file=sys.stderr)
         return 1
     return 0

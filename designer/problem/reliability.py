@@ -8,7 +8,7 @@ from typing import Annotated
 from pydantic import Field
 
 from designer.problem import limits
-from designer.problem.types import SYMBOLIC_CRITERIA, Criterion, NonNegative, Real, StrictModel, zone_only
+from designer.problem.types import SYMBOLIC_CRITERIA, Criterion, NonNegative, Real, StrictModel
 
 
 class Reliability(StrictModel):
@@ -23,8 +23,11 @@ class Reliability(StrictModel):
         one-sided).
     confidence : float
         One-sided confidence of the certificate's upper bound.
-    criteria : list of str
-        Criteria that decide contact (default zone).
+    criteria : list of str, optional
+        Criteria that decide contact: a sample is a contact when any of
+        them falls below the margin (default: every criterion of
+        ``[clearance].criteria`` the batch evaluator can sample,
+        :func:`contact_criteria`).
     margin : float
         m; a sample is a contact when a criterion's least clearance falls
         below it (default 0: physical contact).
@@ -38,7 +41,7 @@ class Reliability(StrictModel):
 
     max_probability: Annotated[Real, Field(gt=0, lt=0.5)]
     confidence: Annotated[Real, Field(gt=0, lt=1)] = 0.9
-    criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
+    criteria: Annotated[list[Criterion], Field(min_length=1)] | None = None
     margin: Annotated[NonNegative, Field(le=limits.LENGTH.value)] = 0.0
     samples: Annotated[int, Field(strict=True, ge=100, le=int(limits.SAMPLES.value))] | None = None
     max_iterations: Annotated[int, Field(strict=True, ge=1, le=20)] = 6
@@ -52,8 +55,21 @@ def check(problem, fail) -> None:
     if problem.dispersions is None:
         fail("design.reliability", "a probabilistic requirement needs a [dispersions] section "
                                    "(the tolerances the probability is taken under)")
-    for i, name in enumerate(design.reliability.criteria):
+    if design.reliability.criteria is None and not contact_criteria(problem):
+        fail("design.reliability.criteria", "[clearance].criteria has no criterion the batch evaluator "
+                                            f"can sample; name some of {', '.join(SYMBOLIC_CRITERIA)}")
+    for i, name in enumerate(design.reliability.criteria or []):
         if name not in SYMBOLIC_CRITERIA:
             fail(f"design.reliability.criteria[{i}]",
                  f"'{name}' cannot be sampled by the batch evaluator; use one of "
                  f"{', '.join(SYMBOLIC_CRITERIA)}")
+
+
+def contact_criteria(problem) -> list[str]:
+    """The criteria that decide contact for ``[design.reliability]``: its
+    own ``criteria``, or every criterion of ``[clearance].criteria`` the
+    batch evaluator can sample (``distance`` cannot)."""
+    req = problem.design.reliability
+    if req.criteria is not None:
+        return list(req.criteria)
+    return [c for c in problem.clearance.criteria if c in SYMBOLIC_CRITERIA]

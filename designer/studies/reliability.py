@@ -29,6 +29,14 @@ samples the requirement and confidence need with no failure
 (:func:`upper_bound`). The design is *certified* only when that bound
 holds; of the certified designs the loop keeps the least costly, and it
 stops when the estimate is within a factor of the aim.
+
+The loop makes at most :data:`MAX_CERTIFICATES` certificates, a number
+declared before it starts, each at confidence 1 − (1 − c)/MAX_CERTIFICATES
+(Bonferroni): whichever passes, the stated confidence c holds for the
+whole loop, not only for the certificate that passed. A sample is a
+failure when any of the requirement's criteria falls below its margin, or
+when its separation was not over when its window ended (inconclusive: not
+a success).
 """
 
 from __future__ import annotations
@@ -44,6 +52,7 @@ from designer.design.solve import DesignResult, solve
 from designer.problem import dispersions, scenarios
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
+from designer.problem.reliability import contact_criteria
 from designer.problem.schema import Problem
 from designer.studies.montecarlo import montecarlo
 
@@ -64,6 +73,11 @@ LOOP_SAMPLE_FACTOR = 3
 MIN_LOOP_SAMPLES = 4096
 """Samples of the loop's assessments: three times the zero-failure count,
 at least 4096 (the certificate takes the full count)."""
+
+MAX_CERTIFICATES = 3
+"""Certificates the loop may make, declared in advance: each is made at
+confidence 1 - (1 - confidence) / MAX_CERTIFICATES, so that the loop's
+certified design holds at the stated confidence (Bonferroni)."""
 
 MIN_SLOPE = 0.5
 """Least slope of the measured reliability index in β that the loop's step assumes."""
@@ -109,12 +123,21 @@ class Assessment:
                 "estimate": self.estimate, "upper_bound": self.upper_bound}
 
 
-def assess(optimum, requirement, samples: int, seed: int, workers: int | None = None) -> Assessment:
+def certificate_confidence(confidence: float) -> float:
+    """Confidence of each of the loop's certificates (Bonferroni over
+    :data:`MAX_CERTIFICATES`)."""
+    return 1.0 - (1.0 - confidence) / MAX_CERTIFICATES
+
+
+def assess(optimum, requirement, samples: int, seed: int, workers: int | None = None,
+           criteria: list[str] | None = None, confidence: float | None = None) -> Assessment:
     """P(contact) of a design (``optimum``, a problem with its values set)
-    under its ``[dispersions]``: contact when one of the requirement's
-    criteria falls below its margin."""
+    under its ``[dispersions]``: a failure when one of ``criteria`` (the
+    requirement's) falls below its margin, or when the separation is not
+    over at the window's end (inconclusive). The bound is at
+    ``confidence`` (the requirement's by default)."""
     data = editable_data(optimum)
-    data = set_path(data, "clearance.criteria", list(requirement.criteria))
+    data = set_path(data, "clearance.criteria", list(criteria or requirement.criteria))
     data = set_path(data, "clearance.margin", float(requirement.margin))
     data.pop("design", None)
     data.pop("scenarios", None)
@@ -123,9 +146,12 @@ def assess(optimum, requirement, samples: int, seed: int, workers: int | None = 
     worst = run.arrays["worst"]
     if not np.all(np.isfinite(worst)):
         raise ValueError("the Monte Carlo gave a non-finite clearance; no probability can be certified")
-    k = int(np.sum(worst < requirement.margin))
-    return Assessment(samples, seed, k, k / samples, upper_bound(k, samples, requirement.confidence), worst,
-                      run.values)
+    failed = (worst < requirement.margin) | (run.arrays["inconclusive"] > 0.5)
+    k = int(np.sum(failed))
+    level = requirement.confidence if confidence is None else confidence
+    # an inconclusive sample steers the loop like a contact
+    steering = np.where(failed, np.minimum(worst, requirement.margin - 1e-12), worst)
+    return Assessment(samples, seed, k, k / samples, upper_bound(k, samples, level), steering, run.values)
 
 
 def failure_direction(spec, a: Assessment, margin: float) -> np.ndarray | None:
@@ -225,8 +251,10 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     if design is None or design.reliability is None:
         raise ValueError("reliable_solve needs a problem with [design.reliability]")
     req = design.reliability
+    criteria = contact_criteria(problem)
+    level = certificate_confidence(req.confidence)
     spec = problem.dispersion_spec()
-    n = max(req.samples or spec.samples, zero_failure_samples(req.max_probability, req.confidence))
+    n = max(req.samples or spec.samples, zero_failure_samples(req.max_probability, level))
     n_loop = min(n, max(LOOP_SAMPLE_FACTOR * zero_failure_samples(req.max_probability, req.confidence),
                         MIN_LOOP_SAMPLES))
     chosen = {path for v in design.variables for path in v.paths}
@@ -238,7 +266,7 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     steps: list[tuple[float, float]] = []  # (beta, index measured) of each design-point iteration
     in_nlp: list[bool] = []  # per direction: whether its design point is a scenario of the next NLP
     robust: DesignResult | None = None  # the scenario-robust design (no design-point scenario)
-    best: tuple[float, DesignResult, Assessment] | None = None  # the least costly certified design
+    best: tuple[float, DesignResult, Assessment, Assessment] | None = None  # least costly certified
     result: DesignResult | None = None
     warm: dict | None = None  # the last verified optimum (variable name -> value)
     attempts = 0  # certificates run, each on its own fresh stream
@@ -265,17 +293,17 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
             break
         warm = dict(s["variables"])
         say(f"Monte Carlo of the optimum: {n_loop} samples")
-        a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers)
+        a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers, criteria)
         entry.update(a.describe())
-        if a.estimate <= req.max_probability:  # plausible: the certificate decides
-            say(f"certificate: {n} fresh samples")
+        if a.estimate <= req.max_probability and attempts < MAX_CERTIFICATES:  # the certificate decides
+            say(f"certificate {attempts + 1} of at most {MAX_CERTIFICATES}: {n} fresh samples")
             attempts += 1
             cert = assess(result.optimum, req, n, spec.seed + attempts * CERTIFICATE_SEED_OFFSET,
-                          workers)
+                          workers, criteria, level)
             entry["certificate"] = cert.describe()
             if cert.upper_bound <= req.max_probability:
                 if best is None or s["objective"]["value"] < best[0]:
-                    best = (s["objective"]["value"], result, cert)
+                    best = (s["objective"]["value"], result, cert, a)
                 if cert.estimate >= CLOSE_ENOUGH * AIM * req.max_probability or not directions:
                     break  # at the aim (or the robust design already holds)
             a = cert if cert.upper_bound > req.max_probability else a
@@ -300,29 +328,42 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
             beta = max(beta + beta_step(steps, beta_aim), 0.0)
     certified = best is not None
     certificate: Assessment | None = None
+    final_direction = None
     if best is not None:
-        _, result, certificate = best
+        _, result, certificate, loop_run = best
+        # the final design's own most probable failure: its certificate's, else its loop run's
+        final_direction = failure_direction(spec, certificate, req.margin)
+        if final_direction is None:
+            final_direction = failure_direction(spec, loop_run, req.margin)
+        result.design_toml = with_seed(result.design_toml, certificate.seed)
     assert result is not None and robust is not None  # max_iterations >= 1: one solve at least
     robust_objective = robust.summary["objective"]["value"]
     summary = dict(result.summary)
-    last_ok = [h for h in history if "upper_bound" in h]
     summary["reliability"] = {
         "max_probability": req.max_probability,
         "confidence": req.confidence,
-        "criteria": list(req.criteria),
+        "criteria": criteria,
+        "criteria_source": "[design.reliability].criteria" if req.criteria is not None else
+        "[clearance].criteria (those the batch evaluator samples)",
         "margin": req.margin,
         "method": "design-point scenarios at reliability index beta along the sampled failure "
                   "directions, beta corrected by Monte Carlo (SORA, scenario form); Monte Carlo on "
                   "the batch evaluator; one-sided Clopper-Pearson bound",
-        "zero_failure_samples": zero_failure_samples(req.max_probability, req.confidence),
+        "zero_failure_samples": zero_failure_samples(req.max_probability, level),
         "certificate": None if certificate is None else {
             **certificate.describe(), "certified": certified},
         "certified": certified,
-        # each on a fresh stream; the confidence holds per certificate, so with
-        # several the chance that one of them passed a design by luck adds up
+        # each on a fresh stream, each at the split confidence: the stated
+        # confidence holds for the loop, however many were made
         "certificate_attempts": attempts,
-        "best_upper_bound": min((h["upper_bound"] for h in last_ok), default=None),
-        "importance": importance_factors(spec, directions[0]) if directions else {},
+        "max_certificates": MAX_CERTIFICATES,
+        "certificate_confidence": level,
+        # one design's bound: the last design the loop assessed (history has every one)
+        "last_upper_bound": next(({"iteration": h["iteration"], "upper_bound": h["upper_bound"]}
+                                  for h in reversed(history) if "upper_bound" in h), None),
+        "importance": {} if final_direction is None else importance_factors(spec, final_direction),
+        "importance_of": None if final_direction is None else
+        "the certified design's nearest failing sample (its certificate's, else its loop run's)",
         "history": history,
         "price": {"objective": summary["objective"]["value"], "scenario_robust": robust_objective,
                   "increase": summary["objective"]["value"] - robust_objective,
@@ -333,13 +374,27 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     return ReliableDesign(result, summary)
 
 
+def with_seed(text: str, seed: int) -> str:
+    """``design.toml`` with ``[dispersions] seed`` set to the certificate's
+    stream: ``designer montecarlo design.toml`` then re-checks the design on
+    the samples that certified it, none of which chose it."""
+    import tomlkit
+
+    doc = tomlkit.parse(text)
+    if "dispersions" in doc:
+        doc["dispersions"]["seed"] = int(seed)
+    return tomlkit.dumps(doc)
+
+
 def reliability_lines(summary: dict) -> list[str]:
     """The terminal summary of ``design.json``'s ``reliability``."""
     rel = summary["reliability"]
     cert = rel["certificate"]
     price = rel["price"]
-    out = [f"  reliability: P(contact) <= {rel['max_probability']:g} at {rel['confidence']:.0%} confidence: "
-           + ("CERTIFIED" if rel["certified"] else "NOT CERTIFIED")]
+    out = [f"  reliability: P(contact) <= {rel['max_probability']:g} at {rel['confidence']:.0%} confidence "
+           f"({', '.join(rel['criteria'])}): " + ("CERTIFIED" if rel["certified"] else "NOT CERTIFIED"),
+           f"    {rel['certificate_attempts']} certificate(s) made of at most {rel['max_certificates']}, "
+           f"each at {rel['certificate_confidence']:.2%} (Bonferroni: {rel['confidence']:.0%} for the loop)"]
     if cert is not None:
         out.append(f"    certificate: {cert['failures']} contacts in {cert['samples']} fresh samples "
                    f"(seed {cert['seed']}), estimate {cert['estimate']:.3g}, upper bound {cert['upper_bound']:.3g}")

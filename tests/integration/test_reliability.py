@@ -130,10 +130,11 @@ def test_loop_reaches_the_threshold_of_a_monotone_design():
     assert math.isclose(rel["price"]["scenario_robust"], rel["history"][0]["objective"])
 
 
-def test_requirement_out_of_reach_exits_1_with_the_best_bound(tmp_path, capsys):
+def test_requirement_out_of_reach_exits_1_with_the_last_bound(tmp_path, capsys):
     """With the bottom thruster capped at 4.9 kN the contact probability
     stays above 0.2: ``designer solve`` says the requirement is not
-    certified, gives the best upper bound it reached, and exits 1."""
+    certified, gives the upper bound of the last design it assessed (one
+    design's, not a mix of several), and exits 1."""
     import json
 
     from designer.cli import main
@@ -147,10 +148,13 @@ def test_requirement_out_of_reach_exits_1_with_the_best_bound(tmp_path, capsys):
     path.write_text(to_toml(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 1
     err = capsys.readouterr().err
-    assert "is not certified" in err and "best upper bound reached" in err
+    assert "is not certified" in err and "upper bound of the last design assessed" in err
     rel = json.loads((tmp_path / "out" / "design.json").read_text())["reliability"]
     assert rel["certified"] is False and rel["certificate"] is None
-    assert rel["best_upper_bound"] > 0.2
+    assert rel["last_upper_bound"]["upper_bound"] > 0.2
+    assessed = [h for h in rel["history"] if "upper_bound" in h]
+    assert rel["last_upper_bound"] == {"iteration": assessed[-1]["iteration"],
+                                       "upper_bound": assessed[-1]["upper_bound"]}
 
 
 def test_loop_is_reproducible_from_its_seed_on_any_number_of_workers(monkeypatch):
