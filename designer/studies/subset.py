@@ -17,7 +17,9 @@ not give (measured: 23 of 40 of its 95 % intervals held the truth):
 * **The chain correlation in the CoV.** Samples of one chain are not
   independent; the level's CoV is δ_i² = (1 − p_i)/(N p_i) (1 + γ_i), with
   γ_i from the indicator's autocorrelation along the chains (Au & Beck
-  2001, Eq. 29). The estimate's CoV is √Σδ_i², and its 95 % interval is
+  2001, Eq. 29). The levels are correlated too (each starts from the one
+  before), so the estimate's CoV is taken between Au & Beck's lower bound
+  √Σδ_i² and the upper Σδ_i (:func:`level_cov`), and its 95 % interval is
   log-normal with that CoV (the estimate of a product is skewed).
 * **Ties.** A level's probability is the fraction of its samples *at or
   below* the threshold, counted, not the nominal p0: on a plateau (many
@@ -38,6 +40,10 @@ P0 = 0.1
 """Nominal conditional probability of each level."""
 MAX_LEVELS = 20
 TARGET_ACCEPTANCE = 0.44
+ADAPT_STEPS = 2
+"""Steps of each level after which the proposal is tuned (then held fixed:
+an adaptation all along would make the chains' correlation, which the CoV
+counts, that of a changing kernel)."""
 
 
 @dataclass
@@ -48,7 +54,8 @@ class SubsetResult:
     ----------
     probability : float
     cov : float
-        √Σ δ_i², the chain correlation included.
+        From each level's δ_i (the chain correlation included), the levels
+        correlated by 1/2 (:func:`level_cov`).
     ci95 : (float, float)
         Log-normal 95 % interval.
     evaluations : int
@@ -76,6 +83,23 @@ def lognormal_interval(p: float, cov: float, z: float = 1.959964) -> tuple[float
         return (0.0, math.inf if not math.isfinite(cov) else 0.0)
     s = math.sqrt(math.log1p(cov * cov))
     return (p * math.exp(-z * s), p * math.exp(z * s))
+
+
+def level_cov(deltas: list[float]) -> float:
+    """CoV of the product of the levels' estimates from each level's δ_i.
+
+    Au & Beck's √Σδ_i² treats the levels as independent, but each level's
+    chains start from the level before: the estimates are positively
+    correlated and that CoV is a lower bound (Σδ_i, all levels fully
+    correlated, the upper one). Measured on the known-probability limit
+    states (benchmarks/known_probability.py) the lower bound's 95 %
+    intervals held the truth 85-92 % of the time; designer takes the
+    levels as correlated by 1/2, δ² = Σδ_i² + Σ_{i<j} δ_i δ_j, between the
+    two bounds."""
+    d = np.asarray(deltas, dtype=float)
+    if not np.all(np.isfinite(d)):
+        return math.inf
+    return float(math.sqrt(np.sum(d * d) + 0.5 * (np.sum(d) ** 2 - np.sum(d * d))))
 
 
 def chain_gamma(indicator: np.ndarray, p: float) -> float:
@@ -116,7 +140,6 @@ def subset_simulation(g: Callable[[np.ndarray], np.ndarray], dim: int, *, sample
     chain = int(math.ceil(samples / n_seeds))
     levels: list[dict] = []
     probability = 1.0
-    deltas2 = 0.0
     chains_of_level: np.ndarray | None = None  # (n_seeds, chain) indices of the level's samples
     threshold = math.inf
     rho = 0.8
@@ -146,7 +169,6 @@ def subset_simulation(g: Callable[[np.ndarray], np.ndarray], dim: int, *, sample
         levels.append({"threshold": 0.0 if final else float(b), "probability": p,
                        "cov": math.sqrt(delta2), "gamma": gamma, "rho": rho})
         probability *= p
-        deltas2 += delta2
         if final or p == 0.0:
             break
         threshold = b
@@ -166,25 +188,35 @@ def subset_simulation(g: Callable[[np.ndarray], np.ndarray], dim: int, *, sample
             cur_u[ok], cur_y[ok] = cand[ok], cy[ok]
             states_u.append(cur_u.copy())
             states_y.append(cur_y.copy())
+            if _step < ADAPT_STEPS:  # tuned on the level's first steps, then held
+                rho = _adapted(rho, float(ok.mean()))
         acceptance = accepted / max(1, n_seeds * (chain - 1))
         levels[-1]["acceptance"] = acceptance
-        # adapt the correlation: a lower acceptance asks for smaller moves
-        rho = float(np.clip(math.sqrt(max(0.0, 1.0 - (1.0 - rho * rho) *
-                                         math.exp(acceptance - TARGET_ACCEPTANCE))), 0.3, 0.98))
         u = np.stack(states_u, axis=1).reshape(-1, dim)[:samples]
         y = np.stack(states_y, axis=1).reshape(-1)[:samples]
         chains_of_level = np.arange(n_seeds * chain).reshape(n_seeds, chain)
         chains_of_level = chains_of_level[:, :chain] if n_seeds * chain == samples else \
             _chains_within(n_seeds, chain, samples)
     else:
-        return SubsetResult(probability, math.sqrt(deltas2), lognormal_interval(probability, math.sqrt(deltas2)),
+        cov = level_cov([lv["cov"] for lv in levels])
+        return SubsetResult(probability, cov, lognormal_interval(probability, cov),
                             calls, levels, "unreliable", f"the failure level was not reached in "
                             f"{max_levels} levels")
-    cov = math.sqrt(deltas2)
+    cov = level_cov([lv["cov"] for lv in levels])
     status, reason = "ok", None
     if probability == 0.0:
         status, reason = "unreliable", "no failing sample at the last level"
     return SubsetResult(probability, cov, lognormal_interval(probability, cov), calls, levels, status, reason)
+
+
+def _adapted(rho: float, acceptance: float) -> float:
+    """The proposal's correlation after a step of all chains with this
+    acceptance rate: its spread σ = √(1 − ρ²) scaled by
+    exp(acceptance − 0.44) (Papaioannou et al. 2015, who adapt per group of
+    chains; here per step of all of them), σ kept in [0.05, 1]."""
+    sigma = math.sqrt(1.0 - rho * rho) * math.exp(acceptance - TARGET_ACCEPTANCE)
+    sigma = min(max(sigma, 0.05), 1.0)
+    return math.sqrt(1.0 - sigma * sigma)
 
 
 def _chains_within(n_seeds: int, chain: int, samples: int) -> np.ndarray:

@@ -95,6 +95,31 @@ def test_form_reports_every_design_point_and_checks_itself():
     assert check["ci95"][0] <= truth <= check["ci95"][1]
 
 
+SEPARATION_P = 1190 / 2_000_000
+"""P(contact) of ``tests/data/known-p-thruster.toml`` (zone, margin 0): 1,190
+contacts in 2,000,000 plain samples, computed once (10 Monte Carlo runs of
+200,000, seeds 1000-1009; exact 95 % interval [5.62e-4, 6.30e-4])."""
+
+
+def test_subset_on_a_separation_of_known_probability():
+    """Three seeds of subset simulation on the separation (10,000 samples
+    per level, about 40,000 separations each): every interval holds the
+    brute-force P (the benchmark's 10 seeds give the coverage rate), each
+    estimate is within 3 of its own CoVs of it, and the mean is within
+    20 % (3 seeds of CoV ~0.1)."""
+    from designer import load_problem
+    from designer.studies.rare_events import rare_event
+    from tests.conftest import PROBLEMS
+
+    problem = load_problem(PROBLEMS.parent / "tests" / "data" / "known-p-thruster.toml")
+    runs = [rare_event(problem, "subset", seed=s) for s in range(3)]
+    for r in runs:
+        assert r["status"] == "ok"
+        assert r["ci95"][0] <= SEPARATION_P <= r["ci95"][1]
+        assert abs(r["probability"] - SEPARATION_P) <= 3 * r["cov"] * SEPARATION_P
+    assert abs(np.mean([r["probability"] for r in runs]) / SEPARATION_P - 1) <= 0.2
+
+
 def test_lognormal_interval_has_its_coverage():
     """The interval's form: a log-normal estimate with CoV δ lies inside
     [p e^{−1.96σ}, p e^{1.96σ}] (σ² = ln(1 + δ²)) of the truth 95 % of the

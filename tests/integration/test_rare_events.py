@@ -38,10 +38,12 @@ def test_form_is_exact_on_a_linear_limit_state():
 @pytest.mark.parametrize("method", ["importance", "subset"])
 def test_sampling_estimators_agree_with_the_exact_probability(method):
     """Within three coefficients of variation of Φ(-4.5) (a 3-sigma band of
-    the estimator's own spread), with the CoV at most its 0.1 target
-    (subset: the per-level sample count sets it, about 0.1 at 1e-6)."""
+    the estimator's own spread), with the CoV at most 0.25 (importance
+    sampling stops near 0.1; subset's is set by its 10,000 samples per
+    level, about 0.2 at 3e-6 once the correlation between its six levels
+    is counted, studies/subset.py level_cov)."""
     est, _ = estimate(_linear, 3, method, seed=3)
-    assert est.cov <= 0.15
+    assert est.cov <= 0.25
     assert abs(est.probability - EXACT) <= 3 * est.cov * EXACT
 
 
