@@ -83,7 +83,7 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
            "inputs": "groups of dispersed quantities: each block of correlated quantities is one "
                      "group (its index is that of its physical values), every other quantity its own",
            "groups": {label: [n for n, g in zip(names, groups) if g == label] for label in labels}}
-    wide = []
+    wide, over = [], []
     contact = (worst < problem.clearance.margin).astype(float)
     for key, y in (("min_clearance", worst), ("contact", contact)):
         if np.ptp(y) == 0.0:
@@ -97,8 +97,12 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
                     for k, name in enumerate(labels)}
         wide += [f"{key} {name}" for name, v in out[key].items()
                  if max(v["S1_conf"], v["ST_conf"]) > max(abs(v["S1"]), abs(v["ST"]))]
+        over += [f"{key} {name} ST = {v['ST']:.2f}" for name, v in out[key].items()
+                 if v["ST"] - v["ST_conf"] > 1.0]
     out["warnings"] = ([f"intervals wider than the indices ({', '.join(wide)}): N = {base_samples} "
-                        "is too small to rank these inputs; use a larger --sobol N"] if wide else [])
+                        "is too small to rank these inputs; use a larger --sobol N"] if wide else []) + \
+        ([f"total indices above 1 beyond their intervals ({', '.join(over)}): an index is at most 1, so "
+          "these are the estimator's error (a non-smooth output); use a larger --sobol N"] if over else [])
     out["wall_time_s"] = time.perf_counter() - start
     return out
 
