@@ -87,7 +87,7 @@ def interrupted_montecarlo(problem, folder: Path, samples: int, block: int = 100
 
 def interrupted_envelope(problem, folder: Path, monkeypatch) -> Path:
     """Run an envelope with a checkpoint in ``folder`` in blocks of 40 cases
-    and stop it at its third batch evaluation; returns the checkpoint path.
+    and stop it at its third sweep block; returns the checkpoint path.
     The evaluator is restored afterwards; ``BLOCK`` stays 40 for the resume."""
     import designer
     from designer.batch.evaluator import BatchEvaluator
@@ -98,7 +98,8 @@ def interrupted_envelope(problem, folder: Path, monkeypatch) -> Path:
     calls = {"n": 0}
 
     def interrupted(self, values, **kw):
-        calls["n"] += 1
+        if isinstance(values, dict):  # a sweep block (continuations pass parameter matrices)
+            calls["n"] += 1
         if calls["n"] == 3:
             raise KeyboardInterrupt
         return original(self, values, **kw)

@@ -22,6 +22,11 @@ from designer.batch.evaluator import BatchEvaluator, BatchResult
 from designer.simulation.completion import CONTINUATION_FACTOR, FIRST_CONTINUATION, MIN_CONTINUATION
 from designer.simulation.trajectory import event_time
 
+NOT_PASSED = -1.0e3
+"""m; the least clearance a separation not over by the continuation's limit
+stands at in a clearance field (finite, so that fields stay numbers; far
+below any margin)."""
+
 
 def continuation_evaluator(evaluator: BatchEvaluator) -> BatchEvaluator:
     """The evaluator of the continued windows: the same problem, criteria,
@@ -48,15 +53,22 @@ def window_ends(model, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return end, duration
 
 
-def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult) -> np.ndarray:
+def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult,
+                 continued: dict | None = None) -> np.ndarray:
     """Which cases of ``result`` (the window's results of parameter
     vectors ``P``) are clear in their window but not complete (n,) bool.
 
-    Sets ``result.inconclusive`` too.
+    Sets ``result.inconclusive`` too. ``continued``, when given, is filled
+    with criterion -> (n,) least clearance of the separation up to the
+    strap-ons' passage (the window's where no continuation ran or it came
+    no closer; :data:`NOT_PASSED` where a strap-on had not passed by the
+    limit).
     """
     model = evaluator.model
     n = len(P)
     out = np.zeros(n, dtype=bool)
+    if continued is not None:
+        continued.update({c: result.min_clearance[c].min(axis=1).copy() for c in evaluator.criteria})
     pending = np.flatnonzero(~result.collision)
     if not len(pending):
         result.inconclusive = out
@@ -80,6 +92,12 @@ def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult) 
         out[pending[closer]] = True
         at_limit = reach >= limit[pending] - 1e-12
         out[pending[~closer & ~passed & at_limit]] = True
+        if continued is not None:
+            for c in evaluator.criteria:
+                later = cont.min_clearance[c].min(axis=1)
+                rows = pending[closer]
+                continued[c][rows] = np.minimum(continued[c][rows], later[closer])
+                continued[c][pending[~closer & ~passed & at_limit]] = NOT_PASSED
         again = ~closer & ~passed & ~at_limit
         length[pending[again]] *= 2.0
         pending = pending[again]
@@ -87,4 +105,4 @@ def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult) 
     return out
 
 
-__all__ = ["continuation_evaluator", "inconclusive", "window_ends"]
+__all__ = ["NOT_PASSED", "continuation_evaluator", "inconclusive", "window_ends"]

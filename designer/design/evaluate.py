@@ -101,7 +101,7 @@ class Evaluator:
             clearance_rows.append(len(rows))
             rows.append(worst - self.margin)
             labels.append((s, "clearance_margin", None, "m"))
-            cond, lab = self._conditions(traj, p)
+            cond, lab = self.constraint_conditions(traj, p)
             rows.extend(cond)
             labels.extend((s, *entry) for entry in lab)
             own = self._pieces(traj, p, worst)
@@ -112,7 +112,7 @@ class Evaluator:
         J = max(objective) if self.spec.objective_scenario == "worst" else objective[0]
         return Evaluation(float(J), np.array(rows), pieces, trajs)
 
-    def _conditions(self, traj, p) -> tuple[list[float], list[tuple]]:
+    def constraint_conditions(self, traj, p) -> tuple[list[float], list[tuple]]:
         """``[design.constraints]`` of one simulation, >= 0 when kept, and
         their labels (condition, strap-on, unit)."""
         c = self.spec.constraints

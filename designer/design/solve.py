@@ -39,6 +39,7 @@ import tomlkit
 from designer.design import side_polish
 from designer.design.certificate import certify, polish
 from designer.design.convex_start import convex_start
+from designer.design.evaluate import Evaluator
 from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.design.phases import phases_of
@@ -178,6 +179,29 @@ def _kept(result, spec, margin) -> bool:
     done = result.summary.get("completion") or {}
     return min(_min_clearances(result)[c] for c in spec.criteria) >= margin and \
         done.get("complete") is not False
+
+
+CONSTRAINT_TOL = 1e-6
+"""A ``[design.constraints]`` entry is kept when the re-simulation holds it
+to this fraction of its bound (a 0.5 m end gap to 0.5 um)."""
+
+
+def _constraints_kept(problem, verification) -> bool:
+    """Whether the re-simulations hold every ``[design.constraints]`` entry
+    (end gap, end rates, core moment, least excursion) to
+    :data:`CONSTRAINT_TOL` of its bound, as the margins are held."""
+    if not verification:
+        return False
+    ev = Evaluator(problem, [])
+    bounds = problem.design.constraints.model_dump()
+    for r in verification:
+        traj = r.trajectory_solution
+        rows, labels = ev.constraint_conditions(traj, traj.p)
+        for c, (name, _, unit) in zip(rows, labels):
+            scale = abs(bounds[name]) if unit == "m" else 1.0
+            if c < -CONSTRAINT_TOL * scale:
+                return False
+    return True
 
 
 def _excursion_shortfall(verification, spec) -> float:
@@ -388,7 +412,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
                       clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
         verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
         verified = all(_kept(r, spec, margin) for r in verification) and \
-            _excursion_shortfall(verification, spec) == 0.0
+            _excursion_shortfall(verification, spec) == 0.0 and _constraints_kept(problem, verification)
         source = "polish"
     certified = bool(verified and certificate is not None and certificate.certified)
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
@@ -548,7 +572,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
         excursion_short = _excursion_shortfall(verification, spec)
-        verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0
+        verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0 and \
+            all(_kept(r, spec, margin) for r in verification) and _constraints_kept(problem, verification)
         history.append({"intervals": mesh.intervals, "status": sol.status,
                         "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
                         "objective": sol.objective,

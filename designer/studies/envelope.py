@@ -4,10 +4,12 @@ For a problem with an ``[envelope]`` section (two swept parameters) and
 optionally ``[scenarios]`` (uncertain conditions), :func:`envelope`
 
 1. sweeps the grid in every scenario with the batch evaluator
-   (:mod:`designer.batch.evaluator`): the field of minimum clearance over the window,
-   the safe mask (clearance >= margin) and the common safe region (safe
-   in every scenario); long sweeps show a progress bar and checkpoint
-   finished blocks, so an interrupted sweep resumes where it stopped;
+   (:mod:`designer.batch.evaluator`): the field of the separation's least
+   clearance (over the window, and after it up to the strap-ons' passage
+   past the vehicle's aft end: :mod:`designer.batch.completion`), the safe
+   mask (clearance >= margin) and the common safe region (safe in every
+   scenario); long sweeps show a progress bar and checkpoint finished
+   blocks, so an interrupted sweep resumes where it stopped;
 2. refines the boundary of every scenario's region and of the common region
    beyond the grid: bisection along the grid lines with the batch evaluator
    (:func:`designer.studies.region.refined_boundary`);
@@ -15,9 +17,10 @@ optionally ``[scenarios]`` (uncertain conditions), :func:`envelope`
    (:func:`designer.studies.region.inner_polygon`), the largest axis-aligned box
    (nominal ± tolerance) and the largest inscribed ellipse in it (cvxpy);
 4. verifies both with the single-case simulator (adaptive DOP853,
-   continuous-time minima: :func:`designer.simulation.trajectory.integrate` and
-   :mod:`designer.criteria.history`, the code behind
-   :func:`designer.simulate`) at points along their boundaries in every
+   continuous-time minima and the same continuation:
+   :func:`designer.simulation.trajectory.integrate`,
+   :mod:`designer.criteria.history` and :mod:`designer.simulation.completion`,
+   the code behind :func:`designer.simulate`) at points along their boundaries in every
    scenario, and with the batch evaluator on a lattice inside them; a shape
    that fails is shrunk about its centre until it passes.
 """
@@ -33,6 +36,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from designer.batch.completion import NOT_PASSED, inconclusive
 from designer.batch.evaluator import BatchEvaluator
 from designer.criteria import history
 from designer.errors import NonFiniteError, ProblemError
@@ -42,7 +46,8 @@ from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.schema import Problem
 from designer.results.files import save_document, to_json
-from designer.simulation.trajectory import compiled_model, integrate, schedule
+from designer.simulation import completion
+from designer.simulation.trajectory import RTOL, compiled_model, integrate, schedule
 from designer.studies import memory, region
 from designer.studies.checkpoint import Checkpoint, fingerprint
 
@@ -54,7 +59,7 @@ BLOCK_WORK = 2_000_000
 CHECKPOINT_NAME = "envelope-checkpoint.npz"
 INTERIOR_LATTICE = 21
 """Points per axis of the lattice checked inside each shape by the batch evaluator."""
-VERSION = 1
+VERSION = 2
 
 
 @dataclass
@@ -165,7 +170,8 @@ def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress
     memory.require(8.0 * 3 * len(criteria) * len(scenarios) * len(a) * len(b),
                    f"{len(scenarios)} scenario(s) of {len(a)} x {len(b)} points", "envelope.axes",
                    problem.source)
-    evaluator = BatchEvaluator(problem, criteria, margin=margin, step=env.step, threads=threads)
+    evaluator = BatchEvaluator(problem, criteria, margin=margin, step=env.step, threads=threads,
+                               passage=True)
     t0 = time.perf_counter()
     if env.step is None:
         evaluator.choose_step(_sample(axes, scenarios))
@@ -281,13 +287,15 @@ def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progre
     try:
         for blk in range(done, nblocks):
             idx = np.arange(blk * block, min(total, (blk + 1) * block))
-            res = evaluator.evaluate(_case_values(axes, scenarios, idx),
-                                     progress=bar.update if bar is not None else None)
+            values = _case_values(axes, scenarios, idx)
+            res = evaluator.evaluate(values, progress=bar.update if bar is not None else None)
+            separation: dict = {}  # the least clearances up to the passage (docs/envelope.md)
+            inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
             for c in criteria:
                 m = res.min_clearance[c]
                 col = np.argmin(m, axis=1)
                 rows = np.arange(len(idx))
-                arrays[f"min_{c}"][idx] = m[rows, col]
+                arrays[f"min_{c}"][idx] = separation[c]
                 arrays[f"time_{c}"][idx] = res.min_time[c][rows, col]
                 fb = res.first_below[c]
                 with np.errstate(invalid="ignore"):
@@ -368,7 +376,10 @@ def _worst(evaluator, axes, scenarios, pts: np.ndarray) -> np.ndarray:
     if len(pts) == 0:
         return np.zeros(0)
     values, k = _point_values(axes, scenarios, pts)
-    worst = evaluator.evaluate(values).worst
+    res = evaluator.evaluate(values)
+    separation: dict = {}
+    inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
+    worst = np.min(np.stack(list(separation.values())), axis=0)
     return worst.reshape(len(scenarios), k).min(axis=0)
 
 # --------------------------------------------------------------------------
@@ -477,12 +488,24 @@ def _verification_problem(problem, criteria, margin):
     return problem_from_dict(data, source=problem.source)
 
 def simulated_worst(problem, values: dict, criteria, margin: float) -> float:
-    """Least minimum clearance [m] over the criteria and separating
-    strap-ons of one case, by the single-case simulator."""
+    """Least clearance [m] over the criteria and separating strap-ons of
+    one case's separation, by the single-case simulator: over the window,
+    and after it up to each strap-on's passage (the completion test,
+    :mod:`designer.simulation.completion`); :data:`NOT_PASSED` when a
+    strap-on has not passed by the continuation's limit."""
 
     compiled = compiled_model(problem)
     traj = integrate(compiled, compiled.model.parameter_vector(values))
-    return history.least_clearance(traj, criteria, margin)
+    clearances = {name: history.evaluate(traj, name, margin) for name in criteria}
+    worst = min(h.strapons[j].min_clearance for h in clearances.values() for j in traj.model.separating)
+    if worst < margin:
+        return float(worst)  # a contact in the window: no continuation needed
+    done = completion.check(problem, compiled, traj, clearances, RTOL)
+    for entry in done["strapons"]:
+        if entry["passed_time"] is None:
+            return NOT_PASSED
+        worst = min(worst, *entry["least_clearance_after"].values())
+    return float(worst)
 
 def _verify(problem, evaluator, axes, scenarios, criteria, margin, env, boundary, lattice, lo, span):
     """Re-simulate a shape's boundary points (single-case simulator) and

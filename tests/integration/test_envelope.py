@@ -131,7 +131,8 @@ def test_checkpoint_resume_is_identical(tmp_path, monkeypatch):
     sweep_calls = []
 
     def counting(self, values, **kw):
-        sweep_calls.append(len(next(iter(values.values()))))
+        if isinstance(values, dict):  # the sweep's (the continuations pass parameter matrices)
+            sweep_calls.append(len(next(iter(values.values()))))
         return original(self, values, **kw)
 
     monkeypatch.setattr(BatchEvaluator, "evaluate", counting)

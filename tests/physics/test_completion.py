@@ -123,3 +123,32 @@ def test_refined_peaks_find_the_peak_between_samples():
     assert tp == pytest.approx(0.25, abs=1e-6)
     assert vp == pytest.approx(1.0, abs=1e-10)
     assert np.sin(2 * np.pi * t / T).max() < 1 - 1e-3  # the samples alone miss it
+
+
+@pytest.mark.parametrize("name", ["config-a-spring-design", "six-strapon-spring-design",
+                                  "eight-strapon-spring-design"])
+def test_bundled_design_objectives_are_dense_time_peaks(name):
+    """Each bundled moment design's ``objective.value_sim`` is the peak |M|
+    of its worst scenario's trajectory to 1e-5 relative, as a 10 µs grid
+    over the whole window, with every event time, measures it (the grid's
+    own error, κ (5 µs)² / 2, is below 1e-8 relative here). A sampled peak
+    was up to 0.75 % low (eight strap-ons: 290.021 against 292.203 N m).
+    The design is re-simulated at the simulator's tolerance, 100 times
+    looser than the verification's: the two agree to about 1e-9."""
+    import json
+
+    from designer import load_problem
+    from designer.problem import scenarios
+    from tests.conftest import PROBLEMS
+
+    folder = PROBLEMS.parent / "results" / name
+    doc = json.loads((folder / "design.json").read_text())
+    problem = load_problem(folder / "design.toml")
+    dense = 0.0
+    for values in scenarios.expand(problem):
+        traj = simulate(problem, values=values, estimate_error=False, check_completion=False).trajectory_solution
+        # the grid and the event times: a spring that starts pushing at a
+        # release is a jump of |M|, whose top is the event itself
+        t = np.union1d(np.arange(0.0, traj.end, 1e-5), traj.nodes())
+        dense = max(dense, float(traj.core_moment(t).max()))
+    assert doc["objective"]["value_sim"] == pytest.approx(dense, rel=1e-5)
