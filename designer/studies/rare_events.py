@@ -9,7 +9,10 @@ the limit state
 
     g(u) = least clearance of the separation at the dispersed values(u) - margin,
 
-contact where g < 0. The limit state is the batch evaluator, called on
+contact where g < 0; the least clearance is the separation's, over the
+window and after it up to the strap-ons' passage past the vehicle's aft
+end (:mod:`designer.batch.completion`), so a separation not over when its
+window ends counts as what follows it. The limit state is the batch evaluator, called on
 whole blocks of points. A separation's limit state can have several
 failure modes (aft strike at high tail-off, nose strike near none,
 strap-on against strap-on) and plateaus (most separations' least clearance
@@ -42,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from designer.batch.completion import inconclusive
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import ProblemError
 from designer.problem import dispersions
@@ -270,12 +274,18 @@ def clearance_limit_state(problem, *, step: float | None = None):
         raise ProblemError("dispersions", "a rare-event estimate needs a [dispersions] section",
                            problem.source)
     criteria, _ = batch_criteria(problem)
-    evaluator = BatchEvaluator(problem, criteria, threads=2)
+    evaluator = BatchEvaluator(problem, criteria, threads=2, passage=True)
     evaluator.step = step if step is not None else evaluator.choose_step(spec.draw(spec.seed, 0, STEP_SAMPLES))
     margin = problem.clearance.margin
 
     def g(u: np.ndarray) -> np.ndarray:
-        worst = evaluator.evaluate(dispersions.values_at(spec, u.T), step=evaluator.step).worst
+        values = dispersions.values_at(spec, u.T)
+        res = evaluator.evaluate(values, step=evaluator.step)
+        # the separation's least clearance: the window's, and after it up to
+        # the strap-ons' passage (a separation not over is not a success)
+        separation: dict = {}
+        inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
+        worst = np.min(np.stack(list(separation.values())), axis=0)
         if not np.all(np.isfinite(worst)):
             raise ValueError("the batch evaluator gave a non-finite clearance")
         return worst - margin
