@@ -30,6 +30,11 @@ _LAZY = {"simulate": "designer.simulation.run", "SimulationResult": "designer.si
 problem layer, not CasADi, the design solver, Dask or matplotlib."""
 
 
+def __dir__() -> list[str]:
+    """The public names, the lazy ones included (``dir(designer)``)."""
+    return sorted(set(globals()) | set(__all__))
+
+
 def __getattr__(name: str):
     if name in _LAZY:
         import importlib

@@ -20,6 +20,7 @@ from designer.problem import limits
 from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.scenarios import label
+from designer.problem.units import OBJECTIVE_UNITS
 from designer.results.files import save_document, to_json
 from designer.version import __version__
 
@@ -99,10 +100,10 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     check = sub.add_parser("check", help="validate a problem file")
-    check.add_argument("file", type=Path)
+    check.add_argument("file", type=Path, help="the problem file (TOML) to validate")
 
     sim = sub.add_parser("simulate", help="forward simulation and clearances")
-    sim.add_argument("file", type=Path)
+    sim.add_argument("file", type=Path, help="the problem file (TOML) to simulate")
     sim.add_argument("--out", type=Path, default=None,
                      help="output folder (default results/<problem name>/)")
     sim.add_argument("--json", action="store_true", help="print summary.json to standard output")
@@ -111,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="also write the animation separation.gif (several seconds)")
 
     sol = sub.add_parser("solve", help="design optimisation and re-verification")
-    sol.add_argument("file", type=Path)
+    sol.add_argument("file", type=Path, help="the problem file (TOML) to solve")
     sol.add_argument("--out", type=Path, default=None,
                      help="output folder (default results/<problem name>/)")
     sol.add_argument("--json", action="store_true", help="print design.json to standard output")
@@ -126,7 +127,7 @@ def _parser() -> argparse.ArgumentParser:
 
     env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
                                           "verified tolerance box and ellipse)")
-    env.add_argument("file", type=Path)
+    env.add_argument("file", type=Path, help="the problem file (TOML) to sweep")
     env.add_argument("--out", type=Path, default=None,
                      help="output folder (default results/<problem name>/); holds the "
                           "checkpoint of an interrupted sweep")
@@ -146,7 +147,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="also P(contact) of each design with [dispersions], by N Monte Carlo samples")
 
     mc = sub.add_parser("montecarlo", help="Monte Carlo dispersions ([dispersions] section)")
-    mc.add_argument("file", type=Path)
+    mc.add_argument("file", type=Path, help="the problem file (TOML) to disperse")
     mc.add_argument("--samples", type=_count(1, limits.SAMPLES.value), default=None,
                     help="number of samples (default [dispersions] samples)")
     mc.add_argument("--seed", type=_count(0, 2 ** 63 - 1), default=None,
@@ -228,7 +229,8 @@ def _print_design(summary: dict, out: Path) -> None:
           f"{'verified' if summary['verified'] else 'NOT VERIFIED'} by simulation")
     sim = obj.get("value_sim")
     resim = f" (re-simulated {sim:.6g})" if sim is not None else ""
-    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}{resim}")
+    unit = OBJECTIVE_UNITS.get(obj["name"], "")
+    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}{resim} {unit}".rstrip())
     for path, value in summary["variables"].items():
         lo, hi = summary["bounds"][path]
         side = summary["sensitivity"]["bounds"][path]["active"]
@@ -255,6 +257,8 @@ def _print_design(summary: dict, out: Path) -> None:
 
 
 def _print_simulation(summary: dict, out: Path) -> None:
+    from designer.model.metrics import ZERO_MOMENT  # the simulate command's own subsystem
+
     crit = summary["criteria"]
     print(f"{summary['problem']}: {summary['outcome'].upper()} "
           f"(criteria {', '.join(crit)}; margin {summary['margin']:g} m)")
@@ -280,7 +284,11 @@ def _print_simulation(summary: dict, out: Path) -> None:
               f"{max(e['passed_time'] for e in done['strapons']):.3f} s, no closer after the window "
               f"(continued to {done['checked_until']:g} s)")
     core = summary["core"]
-    print(f"  peak mechanism moment on the core: {core['peak_disturbance_moment_magnitude']:.4g} N m")
+    peak = core["peak_disturbance_moment_magnitude"]
+    print("  peak mechanism moment on the core: "
+          + (f"{peak:.4g} N m at {core['peak_disturbance_moment_time']:.4f} s" if peak >= ZERO_MOMENT else
+             "0 N m" if peak == 0.0 else
+             f"0 N m (below {ZERO_MOMENT:g} N m: the ring's reactions cancel to rounding)"))
     integ = summary["integration"]
     if integ.get("position_error_estimate_m") is not None:
         print(f"  integration: {integ['steps']} steps, position error <= "
@@ -348,7 +356,10 @@ def _report(args) -> int:
     try:
         path = designer.report(args.folder, out=out)
     except FileNotFoundError as exc:
-        print(f"error: {args.folder}: {exc.strerror or exc}", file=sys.stderr)
+        why = str(exc.strerror or exc)
+        prefix = f"{args.folder}: "
+        print(f"error: {args.folder}: {why[len(prefix):] if why.startswith(prefix) else why}",
+              file=sys.stderr)
         return 2
     print(f"report written to {path}")
     return 0

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import fnmatch
 import math
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -1077,7 +1078,9 @@ def _root(t, d, i) -> float:
             idx = sorted({i, i + 1, j})
             ts, ds = t[idx], d[idx]
             if np.all(np.diff(ts) > 0):
-                c2, c1, c0 = np.polyfit(ts - t[i], ds, 2)
+                with warnings.catch_warnings():  # three points a few ns apart: poorly conditioned, still a root
+                    warnings.simplefilter("ignore", np.exceptions.RankWarning)
+                    c2, c1, c0 = np.polyfit(ts - t[i], ds, 2)
                 roots = np.roots([c2, c1, c0]) if abs(c2) > 0 else np.array([-c0 / c1])
                 roots = roots[np.isreal(roots)].real + t[i]
                 roots = roots[(roots >= t[i]) & (roots <= t[i + 1])]

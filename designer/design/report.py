@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from designer.design.evaluate import Evaluator
 from designer.problem.scenarios import label
+from designer.problem.units import OBJECTIVE_UNITS
 
 ACTIVE_TOL = 1e-4
 """A condition within this of its bound (m, or relative to the bound) is
@@ -25,8 +26,6 @@ clearance above its margin while the margin still drives the design)."""
 
 _UNITS = {"clearance_margin": "m", "final_radial_gap": "m", "max_final_rate": "rad/s",
           "max_core_moment": "N m", "min_excursion_deg": "deg"}
-_OBJECTIVE_UNITS = {"total_impulse": "N s", "spring_energy": "J", "core_moment_peak": "N m",
-                    "core_moment_rms": "N m", "max_min_clearance": "m"}
 
 
 def binds(multiplier: float | None, slack: float, bound: float, objective: float) -> bool:
@@ -41,7 +40,7 @@ def binds(multiplier: float | None, slack: float, bound: float, objective: float
 
 def multiplier_unit(objective: str, unit: str) -> str:
     """Unit of d(objective)/d(bound): the objective's per the bound's."""
-    top = _OBJECTIVE_UNITS.get(objective, "")
+    top = OBJECTIVE_UNITS.get(objective, "")
     return f"{top} per {unit}" if unit != "relative" else f"{top} per unit of the relative bound"
 
 

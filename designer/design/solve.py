@@ -44,8 +44,9 @@ from designer.design.multistart import best_start, latin_hypercube_starts, run_s
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.design.phases import phases_of
 from designer.design.report import conditions_report
+from designer.errors import ProblemError
 from designer.problem import scenarios as scenario_mod
-from designer.problem.load import problem_from_dict
+from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, save_document
@@ -84,7 +85,7 @@ BACKOFF_FACTOR = 1.25
 collocation points barely changes with it, so a little over one suffices."""
 
 
-@dataclass
+@dataclass(repr=False)
 class DesignResult:
     """A solved design with its verification.
 
@@ -112,6 +113,16 @@ class DesignResult:
     summary: dict
     design_toml: str
     history: list = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        s = self.summary
+        o = s["objective"]
+        value = o.get("value_sim") if o.get("value_sim") is not None else o["value"]
+        return (f"<DesignResult {s['problem']}: {s['status']}, "
+                f"{'verified' if s['verified'] else 'not verified'}, "
+                f"{'certified' if (s.get('optimality') or {}).get('certified') else 'not certified'}; "
+                f"{o['name']} = {value:.6g}, {len(s['variables'])} variables, "
+                f"{len(s['scenarios'])} scenarios>")
 
     def save(self, directory, figures: bool = True) -> list[Path]:
         """Write design.json, design.toml and the figures."""
@@ -258,9 +269,11 @@ def solve(problem: Problem, *, verbose: bool = False, progress=None, workers: in
         ``result.summary["verified"]`` is true only when every scenario's
         re-simulation keeps every margin.
     """
+    problem = as_problem(problem)
     spec = problem.design
     if spec is None:
-        raise ValueError(f"{problem.source}: no [design] section to solve")
+        raise ProblemError("design", "the problem has no [design] section to solve "
+                                     "(docs/design.md)", problem.source)
     if spec.multistart > 0 and start is None:
         return _multistart(problem, verbose, progress, workers)
     return _solve_single(problem, verbose, progress, start)

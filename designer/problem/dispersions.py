@@ -316,8 +316,16 @@ def _correlation(entries, paths: list[str], fail) -> np.ndarray:
         fail("dispersions.correlation", "must be an array of tables [[dispersions.correlation]]")
     for n, e in enumerate(entries):
         where = f"dispersions.correlation[{n}]"
-        if not isinstance(e, dict) or set(e) != {"paths", "coefficient"}:
+        if not isinstance(e, dict):
             fail(where, "needs exactly the keys paths = [\"a\", \"b\"] and coefficient")
+        for key in e:
+            if key not in ("paths", "coefficient"):
+                fail(f"{where}.{key}", f"unknown key '{key}'; a correlation has exactly the keys "
+                                       "paths = [\"a\", \"b\"] and coefficient")
+        if set(e) != {"paths", "coefficient"}:
+            missing = " and ".join(k for k in ("paths", "coefficient") if k not in e)
+            fail(where, f"needs {missing} (a correlation has exactly the keys paths = [\"a\", \"b\"] "
+                        "and coefficient)")
         pair, rho = e["paths"], e["coefficient"]
         if not isinstance(pair, list) or len(pair) != 2 or pair[0] == pair[1]:
             fail(f"{where}.paths", "must name two different dispersed quantities")

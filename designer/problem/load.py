@@ -95,6 +95,14 @@ def _validated(data: Any, source: str) -> Problem:
     return problem
 
 
+def as_problem(problem) -> Problem:
+    """A :class:`Problem`, or the problem file at a path (``str`` or
+    ``Path``) loaded and validated: the API's functions take either."""
+    if isinstance(problem, (str, Path)):
+        return load_problem(problem)
+    return problem
+
+
 def with_values(problem: Problem, values: dict | None, where: str = "values=") -> Problem:
     """The problem's physics with some numbers replaced, validated like a file.
 

@@ -92,3 +92,8 @@ def assignment_text(path: str, value: float) -> str:
 
 
 __all__ = ["FIELD_UNITS", "assignment_text", "path_text", "unit", "value_text"]
+
+
+OBJECTIVE_UNITS = {"total_impulse": "N s", "spring_energy": "J", "core_moment_peak": "N m",
+                   "core_moment_rms": "N m", "max_min_clearance": "m"}
+"""The unit of each design objective (``[design] objective``)."""

@@ -14,7 +14,7 @@ from designer.errors import NonFiniteError
 from designer.model.geometry import strapon_azimuth
 from designer.model.rotations import rot_x
 from designer.model.state import ROW_ANGLES, ROW_RATES, VELOCITY
-from designer.problem.load import with_values
+from designer.problem.load import as_problem, with_values
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json, trajectory_csv
 from designer.simulation import completion
@@ -134,7 +134,8 @@ def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = Tru
 
     Parameters
     ----------
-    problem : designer.problem.Problem
+    problem : designer.problem.Problem, str or Path
+        The problem, or the path of its file.
     rtol : float
         Local error tolerance of the integrator (relative, and absolute in
         SI units).
@@ -157,6 +158,7 @@ def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = Tru
         ``values`` names a key that is not a numeric key of the problem, or
         gives a value the problem file could not hold.
     """
+    problem = as_problem(problem)
     with_values(problem, values)  # the checks of the file, before any work
     compiled = compiled_model(problem)
     p = compiled.model.parameter_vector(values)

@@ -38,6 +38,7 @@ import numpy as np
 
 from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
+from designer.problem.load import as_problem
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
@@ -82,7 +83,7 @@ class Run:
     clearance: dict
     moment: tuple | None
 
-@dataclass
+@dataclass(repr=False)
 class ComparisonResult:
     """A comparison of designs, as numbers.
 
@@ -101,6 +102,12 @@ class ComparisonResult:
     problems: list
     document: dict
     runs: list = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        d = self.document
+        runs = sum(len(x["scenarios"]) for x in d["designs"])
+        return (f"<ComparisonResult of {len(d['designs'])} designs "
+                f"({', '.join(x['name'] for x in d['designs'])}), {runs} runs>")
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``comparison.json``, ``comparison.csv``, ``comparison.md``
@@ -151,6 +158,7 @@ def compare(problems: list[Problem], *, samples: int | None = None) -> Compariso
     ValueError
         No design given.
     """
+    problems = [as_problem(p) for p in problems]
     if not problems:
         raise ValueError("compare needs at least one design")
     criteria = list(dict.fromkeys(c for p in problems for c in p.clearance.criteria))

@@ -41,7 +41,7 @@ from designer.batch.evaluator import BatchEvaluator
 from designer.criteria import history
 from designer.errors import NonFiniteError, ProblemError
 from designer.problem import scenarios as scenario_module
-from designer.problem.load import problem_from_dict
+from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.schema import Problem
@@ -62,7 +62,7 @@ INTERIOR_LATTICE = 21
 VERSION = 2
 
 
-@dataclass
+@dataclass(repr=False)
 class EnvelopeResult:
     """Everything an envelope produced, as numbers.
 
@@ -104,6 +104,14 @@ class EnvelopeResult:
     labels: list = field(default_factory=list)
     checkpoint: Checkpoint | None = None
     """The sweep's checkpoint, removed once :meth:`save` has written everything."""
+
+    def __repr__(self) -> str:
+        d = self.document
+        spec = d["specification"]
+        return (f"<EnvelopeResult {d['problem']}: {len(d['axes'][0]['values'])} x "
+                f"{len(d['axes'][1]['values'])} points, {len(d['scenarios'])} scenarios, common safe "
+                f"{100 * d['common_safe_fraction']:.1f} %, specification "
+                f"{'verified' if spec.get('verified') else 'not verified'}>")
 
     def json(self) -> str:
         """``envelope.json``'s text: compact (the grids are large), one line."""
@@ -150,6 +158,7 @@ def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress
     ProblemError
         The problem has no ``[envelope]`` section.
     """
+    problem = as_problem(problem)
 
     env = problem.envelope
     if env is None:

@@ -49,7 +49,7 @@ from designer.batch.evaluator import BatchEvaluator
 from designer.errors import NonFiniteError, ProblemError
 from designer.model.symmetry import breaks_symmetry
 from designer.problem import limits
-from designer.problem.load import problem_from_dict
+from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
 from designer.results.files import atomic_write_text, save_document, to_json
@@ -69,7 +69,7 @@ RESERVED = ("dispersions", "scenarios", "design", "envelope")
 """Sections a worst-case file leaves out (it replays one case)."""
 
 
-@dataclass
+@dataclass(repr=False)
 class MonteCarloResult:
     """A Monte Carlo run.
 
@@ -95,6 +95,12 @@ class MonteCarloResult:
     worst_files: dict = field(default_factory=dict)
     checkpoint: Checkpoint | None = None
     """The run's checkpoint, removed once :meth:`save` has written everything."""
+
+    def __repr__(self) -> str:
+        d = self.document
+        lo, hi = d["ci95"]
+        return (f"<MonteCarloResult {d['problem']}: {d['samples']} samples, P(collision) = "
+                f"{d['p_collision']:.4g} [{lo:.3g}, {hi:.3g}], {d.get('inconclusive', 0)} inconclusive>")
 
     def json(self) -> str:
 
@@ -174,6 +180,7 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     ProblemError
         The problem has no ``[dispersions]`` (or it is invalid).
     """
+    problem = as_problem(problem)
 
     start_time = time.perf_counter()
     spec = problem.dispersion_spec()
