@@ -228,9 +228,9 @@ def _print_design(summary: dict, out: Path) -> None:
     print(f"{summary['problem']}: {summary['status'].upper()}, "
           f"{'verified' if summary['verified'] else 'NOT VERIFIED'} by simulation")
     sim = obj.get("value_sim")
-    resim = f" (re-simulated {sim:.6g})" if sim is not None else ""
     unit = OBJECTIVE_UNITS.get(obj["name"], "")
-    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g}{resim} {unit}".rstrip())
+    resim = f" (re-simulated {sim:.6g} {unit})" if sim is not None else ""
+    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g} {unit}{resim}")
     for path, value in summary["variables"].items():
         lo, hi = summary["bounds"][path]
         side = summary["sensitivity"]["bounds"][path]["active"]

@@ -82,6 +82,10 @@ class Certificate:
     evaluations : int
         Forward simulations run (all scenarios counted).
     wall_time_s : float
+    flat_directions : list of dict
+        Of a certified design: the directions of the free variables along
+        which the active conditions and the objective stay put
+        (:func:`flat_directions`); empty when the optimum is isolated.
     """
 
     certified: bool
@@ -92,6 +96,7 @@ class Certificate:
     predicted_improvement: float
     evaluations: int
     wall_time_s: float
+    flat_directions: list | None = None
 
     def report(self) -> dict:
         """The ``design.json`` entry ``optimality``."""
@@ -100,7 +105,9 @@ class Certificate:
                 "threshold": IMPROVEMENT,
                 "objective_checked": self.objective, "best_objective_found": self.best_objective,
                 "predicted_improvement": self.predicted_improvement,
-                "evaluations": self.evaluations, "wall_time_s": self.wall_time_s}
+                "evaluations": self.evaluations, "wall_time_s": self.wall_time_s,
+                "flat_directions": self.flat_directions or [],
+                "unique": not self.flat_directions}
 
 
 def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = True) -> Certificate:
@@ -226,12 +233,73 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
                 break
 
     gain = (J0 - best["J"]) / J_ref
+    flat = []
+    if gain <= IMPROVEMENT:
+        flat = _flat(run, z0, J0, J_ref, base.conditions, A, rows, lower, upper, scale, names)
     return Certificate(certified=bool(gain <= IMPROVEMENT),
                        values=dict(zip(names, (best["z"] * scale).tolist())),
                        objective=J0, best_objective=float(best["J"]),
                        best_improvement_found=float(max(gain, 0.0)),
                        predicted_improvement=float(predicted), evaluations=ev.calls,
-                       wall_time_s=time.perf_counter() - tic)
+                       wall_time_s=time.perf_counter() - tic, flat_directions=flat)
+
+
+FLAT_ACTIVE = 1e-4
+"""A condition this close to its bound (m, or relative) is held along a flat direction."""
+FLAT_STEP = 0.05
+"""Scaled step along a candidate flat direction, each way."""
+FLAT_TOL = 1e-4
+"""A direction is flat when both steps, corrected back onto the active
+conditions, keep every condition and change the objective by at most this
+(relative): 0.01 %, ten times below the certificate's threshold."""
+
+
+def _flat(run, z0, J0, J_ref, conditions, A, rows, lower, upper, scale, names) -> list:
+    """The flat directions of a certified optimum (issue 24 item 6).
+
+    The candidates are the null space of the active conditions' gradients
+    over the free variables (those not at a bound): directions along which
+    no active condition moves to first order, where the objective's
+    gradient, a combination of theirs at a KKT point, is zero too. Each is
+    stepped :data:`FLAT_STEP` both ways on the simulator, corrected back
+    onto the active conditions; it is flat when both steps keep every
+    condition and move the objective by at most :data:`FLAT_TOL`.
+    Directions are reported in the variables' own units per scaled unit.
+    """
+    free = np.nonzero((z0 > lower + 1e-9) & (z0 < upper - 1e-9))[0]
+    if not len(free):
+        return []
+    active = [k for k, r in enumerate(rows) if conditions[r] <= FLAT_ACTIVE]
+    M = A[np.ix_(active, free)] if active else np.zeros((0, len(free)))
+    if len(M):
+        _, sv, vt = np.linalg.svd(M)
+        rank = int(np.sum(sv > 1e-6 * max(sv.max(), 1e-300)))
+        basis = vt[rank:]
+    else:
+        basis = np.eye(len(free))
+    out = []
+    for v in basis:
+        d = np.zeros(len(z0))
+        d[free] = v / np.abs(v).max()
+        changes = []
+        for sign in (1.0, -1.0):
+            z = np.clip(z0 + sign * FLAT_STEP * d, lower, upper)
+            e = run(z)
+            for _ in range(CORRECTIONS):
+                if not len(e.conditions) or e.conditions.min() >= 0.0:
+                    break
+                z = _correction(z, e.conditions, rows, A, lower, upper)
+                if z is None:
+                    break
+                e = run(z)
+            if z is None or (len(e.conditions) and e.conditions.min() < 0.0):
+                changes = None
+                break
+            changes.append((e.objective - J0) / J_ref)
+        if changes is not None and max(abs(x) for x in changes) <= FLAT_TOL:
+            out.append({"direction": {n: float(d[i] * scale[i]) for i, n in enumerate(names)},
+                        "step_scaled": FLAT_STEP, "objective_change": changes})
+    return out
 
 
 def polish(problem, scenarios: list[dict], values: dict, rounds: int = 20) -> tuple[dict, list]:

@@ -105,3 +105,28 @@ def test_objective_pieces_do_not_depend_on_the_hash_seed():
         out.append(run.stdout.strip().splitlines()[-1])
     assert out[0] == out[1]
     assert len(json.loads(out[0])) > 2  # several modes: an order to get wrong
+
+
+def test_thruster_optimum_is_reported_as_a_family():
+    """The thruster design's optimum is a line (issue 24): moving thrust
+    from the top thruster to the bottom one while the bottom one slides
+    keeps the impulse (their sum) and both active margins. The
+    certificate reports one flat direction, with equal and opposite thrust
+    components (to 1e-3 of them) and the position's unit step, and the
+    objective within 1e-4 along it."""
+    from designer.problem import scenarios as scenario_module
+    from designer.problem.paths import numeric_leaves, problem_data
+    from tests.conftest import PROBLEMS
+
+    problem = designer.load_problem(PROBLEMS.parent / "results" / "config-a-thruster-design" / "design.toml")
+    leaves = numeric_leaves(problem_data(problem))
+    values = {v.name: leaves[v.paths[0]] for v in problem.design.variables}
+    cert = certify(problem, scenario_module.expand(problem), values)
+    assert cert.certified
+    assert len(cert.flat_directions) == 1
+    d = cert.flat_directions[0]["direction"]
+    top, bottom = d["mechanism.thrusters.0.thrust"], d["mechanism.thrusters.1.thrust"]
+    assert top == pytest.approx(-bottom, rel=1e-3) and abs(top) > 100.0
+    assert abs(d["mechanism.thrusters.1.point.0"]) == pytest.approx(1.0)
+    assert max(abs(x) for x in cert.flat_directions[0]["objective_change"]) <= 1e-4
+    assert cert.report()["unique"] is False
