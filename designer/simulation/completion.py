@@ -65,29 +65,29 @@ def passage_values(traj, times) -> np.ndarray:
     return traj.evaluate(passage.NAME, np.atleast_1d(np.asarray(times, dtype=float)))[0]
 
 
-def _first_time(traj, f, start: float, column: int) -> float | None:
-    """First time >= ``start`` at which ``f(traj, t)[:, column]`` turns
-    positive [s] (located by Brent's method), or None."""
+def _passed_time(traj, start: float, column: int) -> float | None:
+    """First time >= ``start`` at which strap-on ``column + 1`` has passed
+    (:func:`passage_values` turns positive) [s], located by Brent's method;
+    None when it does not within ``traj``."""
     t = traj.nodes()
     t = t[t >= start - 1e-12]
-    v = f(traj, t)[:, column]
+    v = passage_values(traj, t)[:, column]
     above = np.nonzero(v > 0)[0]
     if not len(above):
         return None
     i = above[0]
     if i == 0:
         return float(t[0])
-    g = lambda s: float(f(traj, np.array([s]))[0, column])  # noqa: E731
+    g = lambda s: float(passage_values(traj, np.array([s]))[0, column])  # noqa: E731
     return float(brentq(g, t[i - 1], t[i], xtol=TIME_TOL))
 
 
-def check(problem, compiled, traj, clearances: dict, rtol: float) -> dict:
+def check(problem, traj, clearances: dict, rtol: float) -> dict:
     """The completion test of one simulated separation.
 
     Parameters
     ----------
     problem : designer.problem.Problem
-    compiled : designer.simulation.trajectory.CompiledModel
     traj : Trajectory
         The window's solution.
     clearances : dict
@@ -110,7 +110,6 @@ def check(problem, compiled, traj, clearances: dict, rtol: float) -> dict:
     T = traj.end
     infinite = model.value(traj.p, "core.aft_length") >= passage.INFINITE
     route = "escape" if infinite else "aft_passage"
-    test = passage_values
     limit = continuation_limit(traj)
     index = model.index["problem.duration"]
     length = max(FIRST_CONTINUATION, model.value(traj.p, "problem.duration"))
@@ -118,8 +117,8 @@ def check(problem, compiled, traj, clearances: dict, rtol: float) -> dict:
         end = min(T + length, limit)
         p = traj.p.copy()
         p[index] += end - T
-        ext = integrate(compiled, p, rtol)
-        passed = {j: _first_time(ext, test, T, j - 1) for j in model.separating}
+        ext = integrate(traj.compiled, p, rtol)
+        passed = {j: _passed_time(ext, T, j - 1) for j in model.separating}
         if all(v is not None for v in passed.values()) or end >= limit:
             break
         length *= 2.0

@@ -169,7 +169,7 @@ def simulate(problem: Problem, *, rtol: float = RTOL, estimate_error: bool = Tru
         fine = integrate(compiled, p, rtol)
         error = position_difference(traj, fine)
         traj = fine
-    result = _result(problem, traj, error, rtol, compiled if check_completion else None)
+    result = _result(problem, traj, error, rtol, check_completion)
     _require_finite(result)
     return result
 
@@ -213,7 +213,7 @@ def _position_columns(model) -> list[int]:
     return cols
 
 def _result(problem, traj: Trajectory, error: float | None, rtol: float,
-            compiled=None) -> SimulationResult:
+            check_completion: bool = True) -> SimulationResult:
     model = traj.model
     margin = problem.clearance.margin
     rows = traj.evaluate("outputs", traj.samples)[0]
@@ -246,10 +246,10 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float,
 
     outcome = "collision" if any_hit else "clear"
     complete = None
-    if compiled is not None and any_hit:
+    if check_completion and any_hit:
         complete = dict(completion.NOT_NEEDED)
-    elif compiled is not None:
-        complete = completion.check(problem, compiled, traj, clearances, rtol)
+    elif check_completion:
+        complete = completion.check(problem, traj, clearances, rtol)
         if not complete["complete"]:
             outcome = "inconclusive"  # clear so far, but the separation was not over
     summary = {

@@ -509,7 +509,7 @@ def simulated_worst(problem, values: dict, criteria, margin: float) -> float:
     worst = min(h.strapons[j].min_clearance for h in clearances.values() for j in traj.model.separating)
     if worst < margin:
         return float(worst)  # a contact in the window: no continuation needed
-    done = completion.check(problem, compiled, traj, clearances, RTOL)
+    done = completion.check(problem, traj, clearances, RTOL)
     for entry in done["strapons"]:
         if entry["passed_time"] is None:
             return NOT_PASSED
