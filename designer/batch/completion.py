@@ -32,7 +32,8 @@ def continuation_evaluator(evaluator: BatchEvaluator) -> BatchEvaluator:
     """The evaluator of the continued windows: the same problem, criteria,
     margin, step and channels, plus the passage, masked after it (kept on
     ``evaluator.continuation``)."""
-    if evaluator.continuation is None:
+    ext = evaluator.continuation
+    if ext is None:
         ext = BatchEvaluator(evaluator.problem, evaluator.criteria, margin=evaluator.margin,
                              step=evaluator.step, tolerance=evaluator.tolerance,
                              threads=evaluator.threads, chunk=evaluator.chunk,
@@ -40,7 +41,7 @@ def continuation_evaluator(evaluator: BatchEvaluator) -> BatchEvaluator:
                              passage=True)
         ext.mask_after_passage = True
         evaluator.continuation = ext
-    return evaluator.continuation
+    return ext
 
 
 def window_ends(model, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -88,6 +89,7 @@ def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult,
         for c in evaluator.criteria:
             later, window = cont.min_clearance[c], result.min_clearance[c][pending]
             closer |= np.any((later < window - tol) | (later < evaluator.margin), axis=1)
+        assert cont.passage_final is not None  # the continuation observes the passage
         passed = np.all(cont.passage_final > 0.0, axis=1)
         out[pending[closer]] = True
         at_limit = reach >= limit[pending] - 1e-12

@@ -309,7 +309,7 @@ class BatchEvaluator:
         if self.passage:
             self.channels.append(PASSAGE)
             self._passage_function = passage_criterion.function(self.compiled)
-        self.continuation = None  # the completion test's own evaluator (batch.completion)
+        self.continuation: BatchEvaluator | None = None  # the completion test's own evaluator
         self.step_report: dict = {}
         self._criterion_functions = {}
         for name in self.criteria:

@@ -270,7 +270,7 @@ def _flat(run, z0, J0, J_ref, conditions, A, rows, lower, upper, scale, names) -
     if not len(free):
         return []
     active = [k for k, r in enumerate(rows) if conditions[r] <= FLAT_ACTIVE]
-    M = A[np.ix_(active, free)] if active else np.zeros((0, len(free)))
+    M = A[np.ix_(np.array(active, dtype=int), free)] if active else np.zeros((0, len(free)))
     if len(M):
         _, sv, vt = np.linalg.svd(M)
         rank = int(np.sum(sv > 1e-6 * max(sv.max(), 1e-300)))
@@ -281,7 +281,8 @@ def _flat(run, z0, J0, J_ref, conditions, A, rows, lower, upper, scale, names) -
     for v in basis:
         d = np.zeros(len(z0))
         d[free] = v / np.abs(v).max()
-        changes = []
+        changes: list[float] = []
+        kept = True
         for sign in (1.0, -1.0):
             z = np.clip(z0 + sign * FLAT_STEP * d, lower, upper)
             e = run(z)
@@ -293,10 +294,10 @@ def _flat(run, z0, J0, J_ref, conditions, A, rows, lower, upper, scale, names) -
                     break
                 e = run(z)
             if z is None or (len(e.conditions) and e.conditions.min() < 0.0):
-                changes = None
+                kept = False
                 break
-            changes.append((e.objective - J0) / J_ref)
-        if changes is not None and max(abs(x) for x in changes) <= FLAT_TOL:
+            changes.append(float((e.objective - J0) / J_ref))
+        if kept and max(abs(x) for x in changes) <= FLAT_TOL:
             out.append({"direction": {n: float(d[i] * scale[i]) for i, n in enumerate(names)},
                         "step_scaled": FLAT_STEP, "objective_change": changes})
     return out

@@ -27,6 +27,7 @@ by its own thrust could return) and is documented as such.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -46,7 +47,7 @@ same value (the two integrations agree to about 1e-9 m)."""
 TIME_TOL = 1e-7
 """s, location accuracy of the passage times."""
 
-NOT_NEEDED = {"complete": None, "route": None, "checked_until": None, "suggested_duration": None,
+NOT_NEEDED: dict[str, Any] = {"complete": None, "route": None, "checked_until": None, "suggested_duration": None,
               "strapons": [], "reason": "not checked: a contact in the window decides the outcome"}
 """``completion`` of a run with a contact in its window (a collision whatever follows)."""
 
@@ -123,9 +124,11 @@ def check(problem, traj, clearances: dict, rtol: float) -> dict:
             break
         length *= 2.0
 
-    entries, reasons = [], {}
+    entries: list[dict] = []
+    reasons: dict[str, list[int]] = {}
     for j in model.separating:
-        stop = passed[j] if passed[j] is not None else ext.end
+        passed_j = passed[j]
+        stop = float(ext.end) if passed_j is None else passed_j
         entry = {"number": j, "complete": passed[j] is not None, "passed_time": passed[j],
                  "least_clearance_after": {}, "least_clearance_after_time": {}}
         worst = None  # (continued least, criterion, time, window's least)
@@ -155,10 +158,11 @@ def check(problem, traj, clearances: dict, rtol: float) -> dict:
 
     complete = all(e["complete"] for e in entries)
     suggested = None
-    if not complete and all(v is not None for v in passed.values()):
+    times = [v for v in passed.values() if v is not None]
+    if not complete and len(times) == len(passed):
         release_end = T - model.value(traj.p, "problem.duration")
         # rounded up to 0.1 s: a window that holds the passage of every strap-on
-        suggested = math.ceil(10.0 * (max(passed.values()) - release_end) - 1e-9) / 10.0
+        suggested = math.ceil(10.0 * (max(times) - release_end) - 1e-9) / 10.0
     return {"complete": complete, "route": route, "checked_until": float(ext.end),
             "reason": None if complete else reason,
             "suggested_duration": suggested, "strapons": entries}

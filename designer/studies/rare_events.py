@@ -175,7 +175,7 @@ def estimate(limit_state: Callable[[np.ndarray], np.ndarray], dim: int, method: 
                                  status=status, reason=reason,
                                  wall_time_s=time.perf_counter() - start), None
     # FORM from several starts: every distinct design point, and a sampling check
-    points = []
+    points: list[tuple[np.ndarray, float]] = []
     for u0 in _starting_points(sample, dim, block, seed):
         solver = ot.Cobyla()
         solver.setMaximumCallsNumber(2000)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 from scipy import special
@@ -78,7 +79,7 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
                             for k in range(0, u.shape[1], BLOCK)])
     if not np.all(np.isfinite(worst)):
         raise ValueError("the batch evaluator gave a non-finite clearance")
-    out = {"method": "Saltelli (SALib), first-order and total indices, bootstrap 95 % intervals",
+    out: dict[str, Any] = {"method": "Saltelli (SALib), first-order and total indices, bootstrap 95 % intervals",
            "base_samples": int(base_samples), "separations": int(len(worst)), "seed": int(seed),
            "inputs": "groups of dispersed quantities: each block of correlated quantities is one "
                      "group (its index is that of its physical values), every other quantity its own",
@@ -92,12 +93,13 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             si = analyze.analyze(design, y, calc_second_order=False, conf_level=0.95, seed=seed)
-        out[key] = {name: {"S1": float(si["S1"][k]), "S1_conf": float(si["S1_conf"][k]),
-                           "ST": float(si["ST"][k]), "ST_conf": float(si["ST_conf"][k])}
-                    for k, name in enumerate(labels)}
-        wide += [f"{key} {name}" for name, v in out[key].items()
+        indices = {name: {"S1": float(si["S1"][k]), "S1_conf": float(si["S1_conf"][k]),
+                          "ST": float(si["ST"][k]), "ST_conf": float(si["ST_conf"][k])}
+                   for k, name in enumerate(labels)}
+        out[key] = indices
+        wide += [f"{key} {name}" for name, v in indices.items()
                  if max(v["S1_conf"], v["ST_conf"]) > max(abs(v["S1"]), abs(v["ST"]))]
-        over += [f"{key} {name} ST = {v['ST']:.2f}" for name, v in out[key].items()
+        over += [f"{key} {name} ST = {v['ST']:.2f}" for name, v in indices.items()
                  if v["ST"] - v["ST_conf"] > 1.0]
     out["warnings"] = ([f"intervals wider than the indices ({', '.join(wide)}): N = {base_samples} "
                         "is too small to rank these inputs; use a larger --sobol N"] if wide else []) + \
