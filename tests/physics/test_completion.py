@@ -126,7 +126,9 @@ def test_refined_peaks_find_the_peak_between_samples():
 
 
 @pytest.mark.parametrize("name", ["config-a-spring-design", "six-strapon-spring-design",
-                                  "eight-strapon-spring-design"])
+                                  # compiles the eight-strap-on model for this test alone (about 20 s
+                                  # from an empty cache); the six-strap-on case covers the same code
+                                  pytest.param("eight-strapon-spring-design", marks=pytest.mark.slow)])
 def test_bundled_design_objectives_are_dense_time_peaks(name):
     """Each bundled moment design's ``objective.value_sim`` is the peak |M|
     of its worst scenario's trajectory to 1e-5 relative, as a 10 µs grid
