@@ -17,7 +17,8 @@ def _reference(problem, values: dict, k: int) -> dict:
     """Single-case minimum clearance per criterion, separating strap-ons (k, S)."""
     out = {c: [] for c in problem.clearance.criteria}
     for i in range(k):
-        s = designer.simulate(problem, estimate_error=False,
+        # the window's minima are compared: the completion test is not (tests/physics/test_completion.py)
+        s = designer.simulate(problem, estimate_error=False, check_completion=False,
                               values={p: float(v[i]) for p, v in values.items()}).summary
         for c in out:
             out[c].append([e["min_clearance"][c] for e in s["strapons"] if e["separating"]])
@@ -104,7 +105,7 @@ def test_core_moment_peak_agrees_with_simulator():
               "strapons.spring_force_factor.0": np.array([1.0, 0.9, 1.0])}
     res = BatchEvaluator(problem, ["zone"], core_moment=True).evaluate(values)
     for i in range(3):
-        s = designer.simulate(problem, estimate_error=False,
+        s = designer.simulate(problem, estimate_error=False, check_completion=False,
                               values={p: float(v[i]) for p, v in values.items()}).summary
         peak = s["core"]["peak_disturbance_moment_magnitude"]
         assert peak > 1.0 or i == 0

@@ -56,16 +56,19 @@ def test_estimates_are_reproducible_from_the_seed():
 def test_rare_event_estimators_agree_with_plain_monte_carlo():
     """On the scenario-robust thruster design under its tolerances, where
     P(contact) is about 1.3e-2 and plain sampling is affordable: the 95 %
-    intervals of importance sampling and subset simulation overlap the
-    exact binomial interval of 20,000 plain samples, and FORM's estimate
-    lies within a factor 1.5 of it (the limit state is not linear)."""
+    interval of subset simulation overlaps the exact binomial interval of
+    20,000 plain samples, and FORM's estimate lies within a factor 1.5 of
+    it (the limit state is not linear). Importance sampling on a
+    separation is in the known-probability benchmark, and NAIS on the
+    analytic limit states in tests/integration/test_known_probability.py."""
     problem = designer.load_problem(PROBLEMS / "config-a-thruster-montecarlo.toml")
     plain = montecarlo(problem, samples=20000, worst=0, progress=False).document
     lo, hi = plain["ci95"]
-    for method in ("importance", "subset"):
-        doc = rare_event(problem, method)
-        a, b = doc["ci95"]
-        assert a <= hi and lo <= b, (method, doc["ci95"], plain["ci95"])
+    # importance sampling (NAIS) on a separation: benchmarks/known_probability.py
+    # (5 of 5 intervals hold a brute-force P, 42 s a run); here subset only
+    doc = rare_event(problem, "subset")
+    a, b = doc["ci95"]
+    assert a <= hi and lo <= b, (doc["ci95"], plain["ci95"])
     form = rare_event(problem, "form")
     assert plain["p_collision"] / 1.5 <= form["probability"] <= plain["p_collision"] * 1.5
 
@@ -73,8 +76,9 @@ def test_rare_event_estimators_agree_with_plain_monte_carlo():
 def test_cli_method_writes_rare_event_json(tmp_path, capsys):
     out = tmp_path / "rare"
     path = str(PROBLEMS / "config-a-thruster-rare.toml")
-    assert main(["montecarlo", path, "--method", "importance", "--out", str(out)]) == 0
+    assert main(["montecarlo", path, "--method", "subset", "--out", str(out)]) == 0
     doc = json.loads((out / "rare_event.json").read_text())
-    assert doc["method"] == "importance" and doc["probability"] < 1e-6 and doc["cov"] <= 0.3
+    assert doc["method"] == "subset" and doc["probability"] < 1e-6 and doc["cov"] <= 0.35
+    assert doc["status"] == "ok" and doc["ci95"][0] < doc["probability"] < doc["ci95"][1]
     assert doc["separations"] == doc["evaluations"] > 0
     assert "P(contact) =" in capsys.readouterr().out
