@@ -107,4 +107,14 @@ def inconclusive(evaluator: BatchEvaluator, P: np.ndarray, result: BatchResult,
     return out
 
 
-__all__ = ["NOT_PASSED", "continuation_evaluator", "inconclusive", "window_ends"]
+def separation_worst(evaluator: BatchEvaluator, values, step: float | None = None) -> np.ndarray:
+    """Least clearance of each case's separation over the criteria and the
+    separating strap-ons (n,) [m]: the window's, and after it up to the
+    strap-ons' passage (:func:`inconclusive`'s ``continued``)."""
+    res = evaluator.evaluate(values, step=step)
+    continued: dict = {}
+    inconclusive(evaluator, evaluator.parameter_matrix(values), res, continued)
+    return np.min(np.stack(list(continued.values())), axis=0)
+
+
+__all__ = ["NOT_PASSED", "continuation_evaluator", "inconclusive", "separation_worst", "window_ends"]

@@ -19,7 +19,7 @@ import numpy as np
 from designer.criteria import history
 from designer.criteria.excursion import excursion_history
 from designer.design.nlp import expand_linked, surface_gap
-from designer.model.metrics import strapon_impulse, strapon_spring_energy
+from designer.model.metrics import moment_magnitude, strapon_impulse, strapon_spring_energy
 from designer.simulation.metrics import disturbance_peaks, moment_rms
 from designer.simulation.trajectory import compiled_model, integrate
 
@@ -155,7 +155,8 @@ class Evaluator:
         t = traj.nodes()
         if kind == "core_moment_rms":
             return {None: moment_rms(traj, t)}
-        M = traj.core_moment(t)
+        dist = traj.evaluate("disturbance", t)[0]
+        M = moment_magnitude(dist)
         # the mode on each side of a node: a peak at a switch belongs to both
         step = lambda tt: np.clip(np.searchsorted(traj.t0, tt, side="right") - 1,  # noqa: E731
                                   0, len(traj.t0) - 1)
@@ -169,7 +170,7 @@ class Evaluator:
                 sel = np.all(modes == np.frombuffer(key, dtype=modes.dtype), axis=1)
                 out[key] = max(out.get(key, -np.inf), float(M[sel].max()))
         # the peaks between the nodes (docs/design.md): each raises its mode's piece
-        for tp, value in disturbance_peaks(traj, t):
+        for tp, value in disturbance_peaks(traj, t, dist):
             for m in (traj.mode[step(max(tp - 1e-12, 0.0))], traj.mode[step(tp)]):
                 key = m.tobytes()
                 if key in out:

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from designer.batch.completion import NOT_PASSED, inconclusive
+from designer.batch.completion import NOT_PASSED, inconclusive, separation_worst
 from designer.batch.evaluator import BatchEvaluator
 from designer.criteria import history
 from designer.errors import NonFiniteError, ProblemError
@@ -385,10 +385,7 @@ def _worst(evaluator, axes, scenarios, pts: np.ndarray) -> np.ndarray:
     if len(pts) == 0:
         return np.zeros(0)
     values, k = _point_values(axes, scenarios, pts)
-    res = evaluator.evaluate(values)
-    separation: dict = {}
-    inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
-    worst = np.min(np.stack(list(separation.values())), axis=0)
+    worst = separation_worst(evaluator, values)
     return worst.reshape(len(scenarios), k).min(axis=0)
 
 # --------------------------------------------------------------------------

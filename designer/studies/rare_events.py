@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from designer.batch.completion import inconclusive
+from designer.batch.completion import separation_worst
 from designer.batch.evaluator import BatchEvaluator
 from designer.errors import ProblemError
 from designer.problem import dispersions
@@ -279,13 +279,9 @@ def clearance_limit_state(problem, *, step: float | None = None):
     margin = problem.clearance.margin
 
     def g(u: np.ndarray) -> np.ndarray:
-        values = dispersions.values_at(spec, u.T)
-        res = evaluator.evaluate(values, step=evaluator.step)
         # the separation's least clearance: the window's, and after it up to
         # the strap-ons' passage (a separation not over is not a success)
-        separation: dict = {}
-        inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
-        worst = np.min(np.stack(list(separation.values())), axis=0)
+        worst = separation_worst(evaluator, dispersions.values_at(spec, u.T), evaluator.step)
         if not np.all(np.isfinite(worst)):
             raise ValueError("the batch evaluator gave a non-finite clearance")
         return worst - margin

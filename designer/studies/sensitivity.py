@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from scipy import special
 
-from designer.batch.completion import inconclusive
+from designer.batch.completion import separation_worst
 from designer.batch.evaluator import BatchEvaluator
 from designer.problem import dispersions
 from designer.problem.schema import Problem
@@ -75,7 +75,7 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     criteria, _ = batch_criteria(problem)
     evaluator = BatchEvaluator(problem, criteria, threads=2, passage=True)
     step = evaluator.choose_step(spec.draw(spec.seed, 0, STEP_SAMPLES))
-    worst = np.concatenate([_separation_worst(evaluator, dispersions.values_at(spec, u[:, k:k + BLOCK]), step)
+    worst = np.concatenate([separation_worst(evaluator, dispersions.values_at(spec, u[:, k:k + BLOCK]), step)
                             for k in range(0, u.shape[1], BLOCK)])
     if not np.all(np.isfinite(worst)):
         raise ValueError("the batch evaluator gave a non-finite clearance")
@@ -107,15 +107,6 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
           "these are the estimator's error (a non-smooth output); use a larger --sobol N"] if over else [])
     out["wall_time_s"] = time.perf_counter() - start
     return out
-
-
-def _separation_worst(evaluator, values: dict, step: float) -> np.ndarray:
-    """Least clearance of each case's separation (the window's, and after
-    it up to the strap-ons' passage: :mod:`designer.batch.completion`) [m]."""
-    res = evaluator.evaluate(values, step=step)
-    separation: dict = {}
-    inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
-    return np.min(np.stack(list(separation.values())), axis=0)
 
 
 def correlation_groups(names: list[str], correlation: np.ndarray) -> list[str]:
