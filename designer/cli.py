@@ -239,12 +239,15 @@ def _print_design(summary: dict, out: Path) -> None:
 
     for line in lines(summary):
         print(line)
+    per_margin = summary["sensitivity"]["objective_per_margin"]
     print(f"  margin {summary['margin']:g} m; d(objective)/d(margin) = "
-          f"{summary['sensitivity']['objective_per_margin']:.4g}")
+          + (f"{per_margin:.4g}" if per_margin is not None else
+             "not known (a design of the simulator's polish: no NLP multipliers)"))
     for sc in summary["scenarios"]:
         nlp = ", ".join(f"{k} {v:.4f}" for k, v in sc["min_clearance_nlp"].items())
         sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
-        print(f"  scenario {label(sc['values'] or {})}: min clearance NLP {nlp} m, simulation {sim} m")
+        nlp = f"NLP {nlp} m, " if nlp else ""
+        print(f"  scenario {label(sc['values'] or {})}: min clearance {nlp}simulation {sim} m")
         if sc.get("separation_complete_sim") is False:
             print(f"    INCONCLUSIVE window (not verified): {sc['completion_reason']}")
     s = summary["solver"]

@@ -17,7 +17,15 @@ here, at the verified optimum ``z`` (scaled variables):
    counts only when every condition is kept exactly (>= 0) and the
    objective falls;
 4. a compass poll: ``z ± r e_i`` for the smallest radius, simulated (a
-   direction the differences cannot see, e.g. across a kink of a piece).
+   direction the differences cannot see, e.g. across a kink of a piece);
+5. a bounded local search inside the largest radius
+   (:func:`designer.design.local_search.epigraph_search`: a trust-region
+   bundle method on the epigraph of every local peak's moment vector and
+   every event's corner, at most :data:`SEARCH_ITERATIONS` iterations'
+   simulations). The first four see one linearisation at ``z``; at a kink
+   (two peaks, or two let-go events, changing hands) that proves little,
+   and both of issue 24's false certificates sat on one. The search adds
+   the linearisation wherever its model was wrong.
 
 The design is *certified* when none of these feasible steps improves the
 objective by more than :data:`IMPROVEMENT` (relative). Otherwise the best
@@ -34,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from designer.design.evaluate import Evaluator
+from designer.design.local_search import epigraph_search
 
 FD_STEP = 1e-4
 """Central-difference step, in units of each variable's scale."""
@@ -52,10 +61,14 @@ PROXIMAL = 1e-4
 CORRECTIONS = 3
 CORRECTION_AIM = 1e-6
 """m or relative: where a correction aims, inside the conditions it restores."""
+SEARCH_ITERATIONS = 40
+"""The bounded local search's budget: this many iterations' simulations
+(each the variables' differences and a trial, in every scenario)."""
 METHOD = ("first-order check on the forward simulator: central differences of the "
           "objective pieces and near-active conditions, descent QP in the bounds (cvxpy) "
-          "at trust radii 0.1, 0.02, 0.004, 0.001 with steps along it, and a compass poll "
-          "at 0.02, 0.004, 0.001; "
+          "at trust radii 0.1, 0.02, 0.004, 0.001 with steps along it, a compass poll "
+          "at 0.02, 0.004, 0.001, and a bounded local search inside radius 0.1 (a "
+          "trust-region bundle method on the epigraph of every peak's moment vector); "
           f"certified when no feasible step improves the objective by more than "
           f"{IMPROVEMENT:.1%}")
 
@@ -97,6 +110,8 @@ class Certificate:
     evaluations: int
     wall_time_s: float
     flat_directions: list | None = None
+    local_search: dict | None = None
+    preceded_by: dict | None = None
 
     def report(self) -> dict:
         """The ``design.json`` entry ``optimality``."""
@@ -107,7 +122,8 @@ class Certificate:
                 "predicted_improvement": self.predicted_improvement,
                 "evaluations": self.evaluations, "wall_time_s": self.wall_time_s,
                 "flat_directions": self.flat_directions or [],
-                "unique": not self.flat_directions}
+                "unique": not self.flat_directions,
+                "local_search": self.local_search}
 
 
 def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = True) -> Certificate:
@@ -232,6 +248,16 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
             if done:
                 break
 
+    # 5. a bounded local search: a model that learns the kinks
+    search = None
+    if not done:
+        budget = SEARCH_ITERATIONS * (len(z0) + 1) * len(scenarios)
+        search = epigraph_search(problem, scenarios, dict(zip(names, (z0 * scale).tolist())),
+                                 radius=RADII[0], max_simulations=budget, evaluator=ev,
+                                 target=J0 - IMPROVEMENT * J_ref if stop_early else None)
+        if search.values is not None and search.objective < best["J"]:
+            best.update(J=search.objective, z=np.array([search.values[n] for n in names]) / scale)
+
     gain = (J0 - best["J"]) / J_ref
     flat = []
     if gain <= IMPROVEMENT:
@@ -241,7 +267,8 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
                        objective=J0, best_objective=float(best["J"]),
                        best_improvement_found=float(max(gain, 0.0)),
                        predicted_improvement=float(predicted), evaluations=ev.calls,
-                       wall_time_s=time.perf_counter() - tic, flat_directions=flat)
+                       wall_time_s=time.perf_counter() - tic, flat_directions=flat,
+                       local_search=search.report() if search is not None else None)
 
 
 FLAT_ACTIVE = 1e-4
@@ -303,16 +330,32 @@ def _flat(run, z0, J0, J_ref, conditions, A, rows, lower, upper, scale, names) -
     return out
 
 
-def polish(problem, scenarios: list[dict], values: dict, rounds: int = 20) -> tuple[dict, list]:
-    """Repeat :func:`certify` from the best design it finds until it
-    certifies one (at most ``rounds`` times): a sequential quadratic
-    descent on the simulator alone, no transcription. Returns the design
-    the last certificate checked (certified, unless the rounds ran out)
-    and every round's :class:`Certificate`."""
+POLISH_SEARCH = 3000
+"""Simulations at most of the local search before each polish round's certificate."""
+
+
+def polish(problem, scenarios: list[dict], values: dict, rounds: int = 20,
+           deadline: float | None = None) -> tuple[dict, list]:
+    """Descend on the simulator alone, no transcription: a local search
+    over the whole bounds (:func:`designer.design.local_search.epigraph_search`),
+    then :func:`certify` its best design; repeated from the best design the
+    certificate finds until it certifies one (at most ``rounds`` times, or
+    until ``deadline``, a ``time.perf_counter()`` value). Returns the
+    design the last certificate checked (certified, unless the rounds ran
+    out) and every round's :class:`Certificate` (``preceded_by``: the
+    search's report)."""
     out = []
     for _ in range(rounds):
+        search = epigraph_search(problem, scenarios, values, max_simulations=POLISH_SEARCH,
+                                 deadline=deadline)
+        if search.values is not None and (search.objective < search.start_objective
+                                          or not search.start_feasible):
+            values = search.values
         cert = certify(problem, scenarios, values)
+        cert.preceded_by = search.report()
         out.append(cert)
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
         if cert.certified:
             break  # the design checked, not a step of it that was not checked in turn
         values = cert.values

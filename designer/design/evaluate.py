@@ -12,14 +12,14 @@ certificate (:mod:`designer.design.certificate`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from designer.criteria import history
 from designer.criteria.excursion import excursion_history
 from designer.design.nlp import expand_linked, surface_gap
-from designer.model.metrics import moment_magnitude, strapon_impulse, strapon_spring_energy
+from designer.model.metrics import DISTURBANCE_MOMENT, moment_magnitude, strapon_impulse, strapon_spring_energy
 from designer.simulation.metrics import disturbance_peaks, moment_rms
 from designer.simulation.trajectory import compiled_model, integrate
 
@@ -39,12 +39,23 @@ class Evaluation:
         (scenario, mode key) -> objective piece; the objective is their
         maximum (``objective_scenario = "worst"``) or the nominal ones'.
     trajectories : list of Trajectory
+    peaks : dict
+        Of a peak-moment objective: scenario -> the smooth pieces of its
+        local peaks of |M| (within 20 % of its largest, in continuous
+        time), each (key, |M| [N m], the moment vector M [N m, core body
+        axes]); see :func:`_peak_pieces`. A local model of each piece's
+        vector, affine in the design, keeps the curvature of |M| where a
+        model of a mode's largest |M| cannot: two peaks of one mode change
+        hands, two events change order, and near a cancellation |M| is a
+        cone (the coarse-mesh spring design, issue 24;
+        :mod:`designer.design.local_search`).
     """
 
     objective: float
     conditions: np.ndarray
     pieces: dict
     trajectories: list
+    peaks: dict = field(default_factory=dict)
 
 
 class Evaluator:
@@ -91,6 +102,7 @@ class Evaluator:
         clearance_rows: list[int] = []
         labels: list[tuple] = []
         pieces: dict = {}
+        peaks: dict = {}
         trajs: list = []
         for s, sc in enumerate(self.scenarios):
             p = model.parameter_vector({**paths, **sc})
@@ -104,13 +116,15 @@ class Evaluator:
             cond, lab = self.constraint_conditions(traj, p)
             rows.extend(cond)
             labels.extend((s, *entry) for entry in lab)
-            own = self._pieces(traj, p, worst)
+            own, own_peaks = self._pieces(traj, p, worst)
             objective.append(max(own.values()))
             if s == 0 or self.spec.objective_scenario == "worst":
                 pieces.update({(s, key): value for key, value in own.items()})
+                if own_peaks:
+                    peaks[s] = own_peaks
         self.clearance_rows, self.labels = clearance_rows, labels
         J = max(objective) if self.spec.objective_scenario == "worst" else objective[0]
-        return Evaluation(float(J), np.array(rows), pieces, trajs)
+        return Evaluation(float(J), np.array(rows), pieces, trajs, peaks)
 
     def constraint_conditions(self, traj, p) -> tuple[list[float], list[tuple]]:
         """``[design.constraints]`` of one simulation, >= 0 when kept, and
@@ -139,22 +153,23 @@ class Evaluator:
             labels.append(("min_excursion_deg", None, "relative"))
         return out, labels
 
-    def _pieces(self, traj, p, worst) -> dict:
+    def _pieces(self, traj, p, worst) -> tuple[dict, list]:
         """The objective of one simulation as the maximum of smooth pieces:
         the peak moment per mode (a mode's phases share one piece), any
-        other objective as one piece."""
+        other objective as one piece; and of a peak moment its local peaks
+        with their moment vectors (:class:`Evaluation`)."""
         kind = self.spec.objective
         model = self.compiled.model
         n_sep = len(model.separating)
         if kind == "total_impulse":
-            return {None: n_sep * float(strapon_impulse(model, p))}
+            return {None: n_sep * float(strapon_impulse(model, p))}, []
         if kind == "spring_energy":
-            return {None: n_sep * float(strapon_spring_energy(model, p))}
+            return {None: n_sep * float(strapon_spring_energy(model, p))}, []
         if kind == "max_min_clearance":
-            return {None: -worst}
+            return {None: -worst}, []
         t = traj.nodes()
         if kind == "core_moment_rms":
-            return {None: moment_rms(traj, t)}
+            return {None: moment_rms(traj, t)}, []
         dist = traj.evaluate("disturbance", t)[0]
         M = moment_magnitude(dist)
         # the mode on each side of a node: a peak at a switch belongs to both
@@ -170,12 +185,52 @@ class Evaluator:
                 sel = np.all(modes == np.frombuffer(key, dtype=modes.dtype), axis=1)
                 out[key] = max(out.get(key, -np.inf), float(M[sel].max()))
         # the peaks between the nodes (docs/design.md): each raises its mode's piece
-        for tp, value in disturbance_peaks(traj, t, dist):
+        peaks = disturbance_peaks(traj, t, dist)
+        for tp, value in peaks:
             for m in (traj.mode[step(max(tp - 1e-12, 0.0))], traj.mode[step(tp)]):
                 key = m.tobytes()
                 if key in out:
                     out[key] = max(out[key], value)
-        return out
+        return out, _peak_pieces(traj, peaks)
+
+
+CORNER_TOL = 1e-7
+"""s: a peak this close to an event sits on the event's corner of |M|."""
+CORNER_WINDOW = 1e-3
+"""s: the events this close to a peak are each a piece of it."""
+
+
+def _peak_pieces(traj, peaks) -> list:
+    """The smooth pieces of a moment history's peaks (:class:`Evaluation`):
+    each interior peak, keyed ("t", time); and at every event within
+    :data:`CORNER_WINDOW` of a peak, the moment just after it, keyed ("e",
+    what the event changes, its occurrence). A let-go is a corner of |M|:
+    two let-goes microseconds apart (where an optimum puts them) make a
+    peak whose value depends on their order, the larger of two smooth
+    corners (the coarse-mesh spring design: 0.3 us apart)."""
+    events = []  # (time, identity) of each mode change
+    seen: dict = {}
+    for i in range(1, len(traj.t0)):
+        changed = np.nonzero(traj.mode[i] != traj.mode[i - 1])[0]
+        if not len(changed):
+            continue
+        what = (tuple(changed.tolist()), tuple(traj.mode[i][changed].tolist()))
+        seen[what] = seen.get(what, 0) + 1
+        events.append((float(traj.t0[i]), ("e", what, seen[what])))
+    times: list[float] = []
+    keys: list[tuple] = []
+    for tp, _ in peaks:
+        if not any(abs(tp - te) <= CORNER_TOL for te, _ in events):
+            times.append(tp)
+            keys.append(("t", tp))
+        for te, key in events:
+            if abs(tp - te) <= CORNER_WINDOW and key not in keys:
+                times.append(te)
+                keys.append(key)
+    if not times:
+        return []
+    vectors = traj.evaluate("disturbance", times)[0][:, DISTURBANCE_MOMENT]
+    return [(key, float(np.linalg.norm(vectors[i])), vectors[i]) for i, key in enumerate(keys)]
 
 
 def violation(c: np.ndarray) -> float:

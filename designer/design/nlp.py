@@ -279,10 +279,12 @@ class DesignNLP:
         Print IPOPT's iterations.
     max_iter : int
         IPOPT's iteration limit.
+    max_wall_time : float, optional
+        IPOPT's wall-time limit [s] (what is left of ``[design] max_seconds``).
     """
 
     def __init__(self, problem, scenarios: list[dict], start: dict, intervals: int,
-                 verbose: bool = False, max_iter: int = 3000):
+                 verbose: bool = False, max_iter: int = 3000, max_wall_time: float | None = None):
         spec = problem.design
         cm = compiled_model(problem)
         model = cm.model
@@ -491,6 +493,8 @@ class DesignNLP:
                  "acceptable_tol": 1e-6, "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
+        if max_wall_time is not None:  # [design] max_seconds: what is left of it
+            ipopt["max_wall_time"] = float(max_wall_time)
         if spec.transcription.hessian == "limited-memory":
             # the quasi-Newton update as extra rows of the KKT matrix, factorised
             # with it, instead of Sherman-Morrison with 2 x 6 more back-solves per

@@ -37,7 +37,7 @@ import numpy as np
 import tomlkit
 
 from designer.design import side_polish
-from designer.design.certificate import certify, polish
+from designer.design.certificate import IMPROVEMENT, certify, polish
 from designer.design.convex_start import convex_start
 from designer.design.evaluate import Evaluator
 from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
@@ -344,6 +344,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         improved = convex_start(problem, scenarios, start)
         start, start_report = improved.values, improved.report
     history: list = []
+    kept: list = []  # every verified design met: {"objective", "values", "source"}
+    deadline = time.perf_counter() + spec.max_seconds if spec.max_seconds is not None else None
     mesh = _Mesh(spec.transcription.intervals)
     warm = None
     certificate = None
@@ -353,8 +355,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     rounds = 0
     while True:
         mesh.start = start
-        sol, verification, verified = _solve_verified(problem, scenarios, warm, mesh,
-                                                      history, margin, say, verbose)
+        sol, verification, verified = _solve_verified(problem, scenarios, warm, mesh, history,
+                                                      margin, say, verbose, kept, deadline)
         if sol.status == "optimal":
             converged = sol
         if not verified:
@@ -371,6 +373,9 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
                     polish_from = (sol.variables, reached)
                 break
         better = None
+        if _past(deadline):
+            say("max_seconds reached: the verified optimum is not certified")
+            break
         say("certifying the optimum on the simulator (first-order check)")
         certificate = certify(problem, scenarios, sol.variables)
         history[-1]["certificate"] = {k: certificate.report()[k] for k in
@@ -395,38 +400,59 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
             mesh.rebuild()
         else:
             warm = certificate.values
-    source, polished = "nlp", None
-    if better is not None and converged is not None:
-        # the NLP could not reach (or failed from) the feasible design the
-        # simulator found better: polish that one on the simulator alone
-        from_values, from_objective = polish_from or (better.values, better.best_objective)
+    source, polished, recovery = "nlp", None, None
+    start_polish = _polish_start(spec, sol, verification, verified, better, polish_from, kept)
+    if start_polish is not None:
+        from_values, from_objective, origin = start_polish
+        if not verified:
+            recovery = {"from": origin, "start_objective": from_objective}
+        fallback = (sol, verification, verified, certificate)
         side = mesh.side.result() if mesh.side is not None else None
-        if side is not None and side[1][-1].certified and side[1][-1].objective < from_objective:
+        if side is not None and side[1] and side[1][-1].certified and \
+                side[1][-1].objective < (from_objective if from_objective is not None else np.inf):
             say("keeping the polish of the first optimum, run beside the re-phased NLP: "
                 "certified and better than the design this polish would start from")
             values, passes = side
             origin = "the first verified optimum, polished in a second process beside the re-phased NLP"
             from_objective = mesh.side.start_objective
         else:
-            say("polishing the simulator's better design by certificates (the NLP did not reach it)")
-            values, passes = polish(problem, scenarios, from_values)
-            origin = "the best design the last certificate found" if polish_from is None else \
-                "the last NLP's optimum, better than the design its certificate found"
-        certificate = passes[-1]
-        polished = {"from": origin, "start_objective": from_objective, "objective": certificate.objective,
+            say(f"polishing {origin} on the simulator (local search and certificates)")
+            values, passes = polish(problem, scenarios, from_values, deadline=deadline)
+        certificate = passes[-1] if passes else None
+        polished = {"from": origin, "start_objective": from_objective,
+                    "objective": certificate.objective if certificate is not None else None,
                     "rounds": len(passes),
                     "improvements": [c.best_improvement_found for c in passes],
-                    "evaluations": sum(c.evaluations for c in passes),
-                    "wall_time_s": sum(c.wall_time_s for c in passes)}
+                    "evaluations": sum(c.evaluations + (c.preceded_by or {}).get("evaluations", 0)
+                                       for c in passes),
+                    "wall_time_s": sum(c.wall_time_s + (c.preceded_by or {}).get("wall_time_s", 0.0)
+                                       for c in passes)}
         empty = (np.zeros(0), np.zeros(0))  # no collocation points of this design to show
-        sol = replace(converged, variables=values, objective=certificate.objective,
-                      status="optimal", moment_history=[empty for _ in scenarios],
-                      condition_multipliers={},  # the NLP's belong to its own optimum
-                      clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
-        verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria)
-        verified = all(_kept(r, spec, margin) for r in verification) and \
-            _excursion_shortfall(verification, spec) == 0.0 and _constraints_kept(problem, verification)
-        source = "polish"
+        # the NLP's multipliers, sensitivities and collocation values belong
+        # to its own optimum, not to this design: none are reported for it
+        polished_sol = replace(
+            converged or sol, variables=values,
+            objective=certificate.objective if certificate is not None else np.nan,
+            status="optimal", moment_history=[empty for _ in scenarios],
+            condition_multipliers={}, margin_sensitivity=None, constraint_report=[],
+            min_clearance=[{} for _ in scenarios],
+            bound_multipliers={v.name: (None, None, _bound_side(v, values[v.name]))
+                               for v in spec.variables},
+            clearance_history=[{c: empty for c in spec.criteria} for _ in scenarios])
+        polished_verification = _verify(spec_optimum(problem, polished_sol), scenarios, spec.criteria)
+        polished_verified = _verified(spec, polished_verification, margin, problem)
+        kept_before = fallback[2] and (simulated_or_exact(spec, fallback[0], fallback[1]) <=
+                                       simulated_or_exact(spec, polished_sol, polished_verification))
+        if polished_verified and certificate is not None and not kept_before:
+            sol, verification, verified = polished_sol, polished_verification, True
+            source = "polish"
+        else:  # the design before the polish stands (verified or not), and says what was tried
+            sol, verification, verified, certificate = fallback
+            polished["kept"] = ("the design before the polish: the polish's is not verified"
+                                if not polished_verified else
+                                "the design before the polish: verified and no worse than the polish's")
+        if recovery is not None:
+            recovery["verified"] = bool(verified)
     certified = bool(verified and certificate is not None and certificate.certified)
     summary = _summary(problem, spec, sol, scenarios, verification, verified, margin, history)
     summary["solution_source"] = (
@@ -435,6 +461,12 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         "min_clearance_nlp, multipliers, solver, are those of the last converged NLP)")
     if polished is not None:
         summary["polish"] = polished
+    if recovery is not None:
+        summary["recovery"] = recovery
+    summary["verified_designs_met"] = len(kept)
+    if deadline is not None:
+        summary["max_seconds"] = {"limit_s": spec.max_seconds,
+                                  "reached": bool(time.perf_counter() >= deadline)}
     if sol.status == "optimal" and verified and not certified:
         summary["status"] = "uncertified"  # optimal for the NLP only: not claimed
     summary["objective"]["value_sim"] = simulated_objective(spec, verification)
@@ -551,21 +583,26 @@ def preload_cvxpy() -> None:
     threading.Thread(target=importlib.import_module, args=("cvxpy",), daemon=True).start()
 
 
-def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbose):
+def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbose, kept, deadline):
     """Solve the NLP of ``mesh`` and re-verify it: re-phase when the
     optimum separates in another sequence than the NLP's phases, back off
     or refine the mesh until the re-simulation keeps every margin (module
-    docstring). Appends each solve to ``history``; returns (solution,
-    verification, verified)."""
+    docstring). Appends each solve to ``history``, and each design whose
+    re-simulation keeps every condition to ``kept``; stops re-solving at
+    ``deadline``; returns (solution, verification, verified)."""
     spec = problem.design
     previous = None  # the verified solve before a re-phasing, kept should the new one fail
+    solved = None  # this call's last (solution, verification, verified)
     while True:
+        if solved is not None and _past(deadline):
+            say("max_seconds reached: no further NLP solve")
+            return previous or solved
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
             budget = 3000 if not mesh.first_iterations else max(
                 MIN_REPHASE_ITERATIONS, REPHASE_ITERATIONS * mesh.first_iterations)
             mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose,
-                                 max_iter=budget)
+                                 max_iter=budget, max_wall_time=_remaining(deadline))
         elif mesh.backoff or mesh.excursion_backoff:
             say(f"re-solving with the margin backed off by {mesh.backoff * 1e6:.1f} um"
                 + (f" and the excursion by {mesh.excursion_backoff:.2g} deg"
@@ -578,15 +615,23 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
         if sol.status == "optimal" and not mesh.first_iterations:
             mesh.first_iterations = sol.iterations
-        if sol.status != "failed":
-            say("verifying the optimum by simulation")
-        verification = (_verify(spec_optimum(problem, sol), scenarios, spec.criteria)
-                        if sol.status != "failed" else [])
+        # a failed NLP's last iterate is simulated too: it can be a design
+        # better than any converged one (issue 24: a re-phased NLP stopped at
+        # 41.77 N m, marked failed and dropped, where the solve ended at 53.58)
+        say("verifying the optimum by simulation" if sol.status != "failed" else
+            "simulating the failed NLP's last iterate")
+        finite = all(np.isfinite(v) for v in sol.variables.values())
+        verification = _verify(spec_optimum(problem, sol), scenarios, spec.criteria) if finite else []
         worst = min((min(_min_clearances(r)[c] for c in spec.criteria) for r in verification),
                     default=-np.inf)
         excursion_short = _excursion_shortfall(verification, spec)
-        verified = sol.status == "optimal" and worst >= margin and excursion_short == 0.0 and \
-            all(_kept(r, spec, margin) for r in verification) and _constraints_kept(problem, verification)
+        feasible = _verified(spec, verification, margin, problem)
+        verified = sol.status == "optimal" and worst >= margin and feasible
+        solved = (sol, verification, verified)
+        if feasible:
+            kept.append({"objective": simulated_or_exact(spec, sol, verification),
+                         "values": dict(sol.variables),
+                         "source": f"NLP solve {len(history) + 1}, {sol.ipopt_status}"})
         history.append({"intervals": mesh.intervals, "status": sol.status,
                         "iterations": sol.iterations, "wall_time_s": sol.wall_time_s,
                         "objective": sol.objective,
@@ -645,6 +690,63 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             mesh.rebuild()
         else:
             return sol, verification, verified
+
+
+def _past(deadline: float | None) -> bool:
+    return deadline is not None and time.perf_counter() >= deadline
+
+
+def _remaining(deadline: float | None) -> float | None:
+    """Seconds left before ``deadline`` (at least 1: IPOPT's own stop), or None."""
+    return None if deadline is None else max(deadline - time.perf_counter(), 1.0)
+
+
+def _verified(spec, verification, margin, problem) -> bool:
+    """Every scenario's re-simulation keeps every margin, the excursion
+    and every ``[design.constraints]`` entry, and its separation is complete."""
+    return bool(verification) and all(_kept(r, spec, margin) for r in verification) and \
+        _excursion_shortfall(verification, spec) == 0.0 and _constraints_kept(problem, verification)
+
+
+def _polish_start(spec, sol, verification, verified, better, polish_from, kept):
+    """Where the simulator's polish starts, as (values, objective, origin),
+    or None when the solve's design stands (issue 24 items 2 and 3):
+
+    - the certificate found a better design the NLP did not reach: that
+      one (or the last NLP's optimum, if better still);
+    - a verified design met on the way (an NLP's optimum or a failed NLP's
+      iterate, re-simulated) beats the design the solve ends with by more
+      than the certificate's threshold: that one;
+    - nothing the solve ends with is verified: the best verified design met,
+      else the last NLP's point, its feasibility restored on the simulator.
+    """
+    best = min(kept, key=lambda k: k["objective"]) if kept else None
+    if better is not None:
+        values, objective = polish_from or (better.values, better.best_objective)
+        origin = ("the best design the last certificate found" if polish_from is None else
+                  "the last NLP's optimum, better than the design its certificate found")
+    elif verified:
+        values, objective, origin = None, simulated_or_exact(spec, sol, verification), None
+    else:
+        values, objective, origin = None, np.inf, None
+    if best is not None and best["objective"] < objective - IMPROVEMENT * abs(objective):
+        return best["values"], best["objective"], f"the best verified design met ({best['source']})"
+    if values is not None:
+        return values, objective, origin
+    if not verified:
+        return (sol.variables, None, f"the last NLP's point ({sol.status}, not verified): "
+                                     "its feasibility restored on the simulator")
+    return None
+
+
+def _bound_side(variable, value: float) -> str | None:
+    """"lower" or "upper" when ``value`` sits on that bound (to 1e-9 of the range)."""
+    tol = 1e-9 * max(variable.upper - variable.lower, 1e-300)
+    if value <= variable.lower + tol:
+        return "lower"
+    if value >= variable.upper - tol:
+        return "upper"
+    return None
 
 
 def spec_optimum(problem, sol):

@@ -79,6 +79,9 @@ class Design(StrictModel):
     # problem's own (designer.design.multistart); 0: the problem's start only
     multistart: Annotated[int, Field(strict=True, ge=0, le=64)] = 0
     multistart_seed: Annotated[int, Field(strict=True, ge=0)] = 0
+    # s: wall-time budget of one solve; past it the solve returns its best
+    # verified design (docs/design.md)
+    max_seconds: Annotated[Real, Field(gt=0)] | None = None
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
     margin: Annotated[Real, Field(ge=0)] | None = None
     variables: list[DesignVariable] = Field(min_length=1)

@@ -51,12 +51,16 @@ def test_planted_point_above_the_optimum_is_improvable(threshold):
 
 
 def test_polish_reaches_the_optimum(threshold):
-    """Repeated certificates from the planted point walk down to the least
-    level keeping the margin: the last is certified, its level within
-    0.1 % of the impulse of the bisected threshold (the certificate's own
+    """The polish (a local search, then certificates) walks down from the
+    planted point to the least level keeping the margin: the search moves
+    the design, the last certificate certifies it, its level within 0.1 %
+    of the impulse of the bisected threshold (the certificate's own
     resolution) and never below it (the margin is kept exactly)."""
     values, rounds = polish(one_variable(), [{}], {PATH: 7.0e3})
-    assert rounds[-1].certified and not rounds[0].certified
+    assert rounds[-1].certified
+    first = rounds[0].preceded_by
+    assert first["start_objective"] == pytest.approx(_impulse(7.0e3), rel=1e-12)
+    assert first["objective"] < first["start_objective"] * (1 - IMPROVEMENT)
     level = values[PATH]
     assert level >= threshold - 1e-6
     assert _impulse(level) <= _impulse(threshold) * (1 + IMPROVEMENT)
