@@ -482,15 +482,23 @@ class DesignNLP:
         # Converged at 1e-7 (the objective to about 1e-7 relative; it was
         # 1e-9, whose last three or four iterations moved the six-strap-on
         # optimum by 1e-8 of itself and cost 2.7 s of its 23 s), acceptable
-        # after 5 iterations within 1e-6 (IPOPT's default level; its default
-        # count is 15): optimality is judged on the simulator
+        # after 5 iterations (IPOPT's default count is 15) at the levels
+        # below: optimality is judged on the simulator
         # (design.certificate, to 0.1 %), and a transcription with phases
         # nanoseconds long (events that meet at the optimum) holds the dual
         # infeasibility at 1e-7..1e-6 for good: the six-strap-on design's
         # re-phased NLP reached its optimum in 20 iterations and then spent
         # 40 more at 3e-7.
+        # The stall test (issue 24): the spring design started from the
+        # simulation crept for more than 600 L-BFGS iterations with its
+        # dual infeasibility stuck at 2e-6 and its objective falling by
+        # 1e-10 per iteration. So "acceptable" also takes an error below
+        # 1e-5 once the objective has stopped moving (1e-9 relative, 5
+        # iterations in a row) and the constraints hold to 1e-6.
         ipopt = {"print_level": 5 if verbose else 0, "max_iter": max_iter, "tol": NLP_TOL,
-                 "acceptable_tol": 1e-6, "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
+                 "acceptable_tol": 1e-5, "acceptable_obj_change_tol": 1e-9,
+                 "acceptable_constr_viol_tol": 1e-6,
+                 "acceptable_iter": 5, "mu_strategy": "adaptive", "sb": "yes",
                  "mumps_pivtol": MUMPS_PIVTOL,
                  "hessian_approximation": spec.transcription.hessian}
         if max_wall_time is not None:  # [design] max_seconds: what is left of it
