@@ -60,7 +60,7 @@ unit of a relative condition) of the largest shortfall."""
 ACCEPT = 0.1
 """A trial is taken when the merit falls by this fraction of its prediction."""
 BUNDLE = 12
-"""Linearisations the model keeps (the latest)."""
+"""Rejected trials' linearisations the model keeps (the latest)."""
 PROXIMAL = 1e-6
 """A small proximal term: a unique step where the model is flat."""
 NEAR = 0.2
@@ -212,18 +212,22 @@ def epigraph_search(problem, scenarios: list[dict], values: dict, *, radius: flo
         r = min(RADIUS, biggest)
         stalled = 0
         here = linearise(z, e)
-        bundle = [here]
         while True:
             if iterations >= MAX_ITERATIONS:
                 stop = "iterations"
                 break
             iterations += 1
             merit0 = _merit(e, J_ref)
-            d = None
+            # the model: this design's linearisation and those of the trials
+            # rejected from it (each marks a kink between the two); an
+            # accepted step starts afresh, as earlier designs' planes need
+            # not bound a non-convex function here
+            planes = [here]
+            d, failed = None, False
             while r >= MIN_RADIUS:
-                near = [b for b in bundle if np.abs(b.z - z).max() <= 2 * r + 1e-12]
-                d, model = _step(cp, near, here, z, lower, upper, r)
+                d, model = _step(cp, planes, here, z, lower, upper, r)
                 if d is None:
+                    failed = True
                     break
                 pred = merit0 - model
                 if pred <= 1e-12:
@@ -235,19 +239,18 @@ def epigraph_search(problem, scenarios: list[dict], values: dict, *, radius: flo
                 if rho > ACCEPT:
                     z, e = zt, trial
                     here = linearise(z, e)
-                    bundle.append(here)
                     if rho > 0.75 and np.abs(d).max() >= 0.9 * r:
                         r = min(2 * r, biggest)
                     break
-                # the model was wrong there: its pieces there join the model
-                # (a kink between here and the trial), and the region shrinks
-                bundle.append(linearise(zt, trial))
+                plane = linearise(zt, trial)
+                if _model_value(plane, z) <= merit0 + 1e-9:  # a plane above this design misleads
+                    planes.append(plane)
+                    del planes[1:-BUNDLE]
                 r /= 2
-            del bundle[:-BUNDLE]
             gain = merit0 - _merit(e, J_ref)
             stalled = stalled + 1 if gain < STALL_GAIN else 0
             if d is None or r < MIN_RADIUS or stalled >= STALL_ITERATIONS:
-                stop = "converged" if d is not None or r < MIN_RADIUS else "no step (QP)"
+                stop = "no step (QP)" if failed else "converged"
                 break
     except _Stop as why:
         stop = str(why)
@@ -320,6 +323,14 @@ class _Plane:
     width: int
     c: np.ndarray
     C: np.ndarray
+
+
+def _model_value(plane: _Plane, z) -> float:
+    """The largest piece of ``plane``'s model at ``z`` (relative to the objective)."""
+    f = plane.f + plane.F @ (z - plane.z)
+    if not len(f):
+        return -np.inf
+    return float(np.max(np.linalg.norm(f.reshape(-1, plane.width), axis=1) if plane.width > 1 else f))
 
 
 def _step(cp, planes: list, here: _Plane, z, lower, upper, r):

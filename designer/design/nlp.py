@@ -526,9 +526,11 @@ class DesignNLP:
         self.jac_g = None if expand else jacobian.assembled_jacobian(x_all, p_all, g_all, calls)
         self.g_fn = None if expand else jacobian.with_jacobian(x_all, p_all, g_all, self.jac_g)
         g = g_all if self.g_fn is None else self.g_fn(x_all, p_all)
-        self.solver = ca.nlpsol("design_nlp", "ipopt", {"x": x_all, "p": p_all, "f": opti.f, "g": g},
-                                {"expand": expand, "print_time": False, "calc_lam_p": False,
-                                 "ipopt": ipopt})
+        self._nlp_dict = {"x": x_all, "p": p_all, "f": opti.f, "g": g}
+        self._nlp_options = {"expand": expand, "print_time": False, "calc_lam_p": False,
+                             "ipopt": ipopt}
+        self.solver = ca.nlpsol("design_nlp", "ipopt", self._nlp_dict, self._nlp_options)
+        self._solvers = {None: self.solver}  # by iteration limit (None: the transcription's)
         self.bounds_g = ca.Function("bounds_g", [p_all], [opti.lbg, opti.ubg])
         self.x_all, self.p_all = x_all, p_all
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
@@ -540,9 +542,10 @@ class DesignNLP:
         self.guess = opti.initial()  # the starting simulation's states, for every solve
 
     def solve(self, warm: dict | None = None, backoff: float = 0.0,
-              excursion_backoff: float = 0.0) -> NLPSolution:
+              excursion_backoff: float = 0.0, max_iter: int | None = None) -> NLPSolution:
         """Solve with the margin raised by ``backoff`` [m] and the least
-        permissible excursion by ``excursion_backoff`` [deg].
+        permissible excursion by ``excursion_backoff`` [deg], within
+        ``max_iter`` iterations (the transcription's own limit if None).
 
         Every solve starts from the starting simulation's states, with the
         design variables at ``warm`` (key path -> value) if given. (Starting
@@ -565,6 +568,10 @@ class DesignNLP:
         p_val = opti.value(self.p_all)
         lbg, ubg = self.bounds_g(p_val)
         tic = time.perf_counter()
+        if max_iter not in self._solvers:  # the same problem, another iteration limit
+            options = {**self._nlp_options, "ipopt": {**self._nlp_options["ipopt"], "max_iter": max_iter}}
+            self._solvers[max_iter] = ca.nlpsol("design_nlp", "ipopt", self._nlp_dict, options)
+        self.solver = self._solvers[max_iter]
         res = self.solver(x0=x0, p=p_val, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - tic
         # the solution as Opti's current values, to evaluate its expressions and duals

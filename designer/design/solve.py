@@ -40,6 +40,7 @@ from designer.design import side_polish
 from designer.design.certificate import IMPROVEMENT, certify, polish
 from designer.design.convex_start import convex_start
 from designer.design.evaluate import Evaluator
+from designer.design.local_search import epigraph_search
 from designer.design.multistart import best_start, latin_hypercube_starts, run_starts
 from designer.design.nlp import DesignNLP, NLPSolution, expand_linked
 from designer.design.phases import phases_of
@@ -350,15 +351,14 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     warm = None
     certificate = None
     better = None  # a feasible design the certificate found better than the NLP's
-    converged = None  # the last NLP solution that converged
+    converged = None  # the last NLP solution that converged (mesh.converged)
     polish_from = None  # the design the polish starts from, if not the certificate's
     rounds = 0
     while True:
         mesh.start = start
         sol, verification, verified = _solve_verified(problem, scenarios, warm, mesh, history,
                                                       margin, say, verbose, kept, deadline)
-        if sol.status == "optimal":
-            converged = sol
+        converged = mesh.converged or converged
         if not verified:
             break
         if better is not None:
@@ -400,8 +400,12 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
             mesh.rebuild()
         else:
             warm = certificate.values
+    searches = None
+    if given is None and spec.simulator_start_count and not _past(deadline):
+        searches = _simulator_starts(problem, scenarios, margin, kept, deadline, say)
     source, polished, recovery = "nlp", None, None
-    start_polish = _polish_start(spec, sol, verification, verified, better, polish_from, kept)
+    start_polish = _polish_start(spec, sol, verification, verified, better, polish_from, kept,
+                                 converged)
     if start_polish is not None:
         from_values, from_objective, origin = start_polish
         if not verified:
@@ -464,6 +468,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     if recovery is not None:
         summary["recovery"] = recovery
     summary["verified_designs_met"] = len(kept)
+    if searches is not None:
+        summary["simulator_starts"] = searches
     if deadline is not None:
         summary["max_seconds"] = {"limit_s": spec.max_seconds,
                                   "reached": bool(time.perf_counter() >= deadline)}
@@ -560,6 +566,8 @@ class _Mesh:
         self.rephase_failed = False  # a re-phased transcription did not converge
         self.first_iterations = 0  # IPOPT iterations of the first converged solve
         self.nlp = None
+        self.nlp_solves = 0  # solves of the current transcription
+        self.converged = None  # the last NLP solution that converged
         self.refinements = 0
         self.backoff = 0.0
         self.excursion_backoff = 0.0
@@ -599,8 +607,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             return previous or solved
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
-            budget = 3000 if not mesh.first_iterations else max(
-                MIN_REPHASE_ITERATIONS, REPHASE_ITERATIONS * mesh.first_iterations)
+            budget = 3000 if not mesh.first_iterations else _rephase_budget(mesh)
+            mesh.nlp_solves = 0
             mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose,
                                  max_iter=budget, max_wall_time=_remaining(deadline))
         elif mesh.backoff or mesh.excursion_backoff:
@@ -610,11 +618,22 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
         else:
             say("re-solving from the simulator's better design")
         preload_cvxpy()
+        # a re-solve of a built NLP (a back-off, or from the certificate's
+        # design) gets the re-phasing budget: from a warm design and the
+        # start's states IPOPT either converges in about the first solve's
+        # iterations or wanders (a generated three-strap-on thruster design's
+        # 13.8 um back-off: 439 iterations where the first solve took 11);
+        # a stopped re-solve's iterate is simulated and kept if verified
+        again = mesh.nlp_solves > 0 and mesh.first_iterations > 0
         sol = mesh.nlp.solve(warm=warm, backoff=mesh.backoff,
-                             excursion_backoff=mesh.excursion_backoff)
+                             excursion_backoff=mesh.excursion_backoff,
+                             max_iter=_rephase_budget(mesh) if again else None)
+        mesh.nlp_solves += 1
         say(f"IPOPT: {sol.ipopt_status}, {sol.iterations} iterations, {sol.wall_time_s:.1f} s")
-        if sol.status == "optimal" and not mesh.first_iterations:
-            mesh.first_iterations = sol.iterations
+        if sol.status == "optimal":
+            mesh.converged = sol
+            if not mesh.first_iterations:
+                mesh.first_iterations = sol.iterations
         # a failed NLP's last iterate is simulated too: it can be a design
         # better than any converged one (issue 24: a re-phased NLP stopped at
         # 41.77 N m, marked failed and dropped, where the solve ended at 53.58)
@@ -692,6 +711,52 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             return sol, verification, verified
 
 
+SEARCH_ITERATIONS = 60
+"""A simulator start's local search may spend this many iterations' simulations."""
+
+
+def _simulator_starts(problem, scenarios, margin, kept, deadline, say) -> dict:
+    """Local searches on the simulator from seeded Latin-hypercube starts
+    (issue 24 item 4: a user's problem has local optima the NLP's one start
+    does not reach; a plain SLSQP multistart found a design 28 % better
+    than designer's on a generated three-strap-on spring design). Each
+    search's best design is verified and, when verified, kept: the solve
+    polishes the best kept design if it beats its own by more than the
+    certificate's threshold. The simulation budget makes the result the
+    same on any machine; ``deadline`` only cuts it short."""
+    spec = problem.design
+    n = spec.simulator_start_count
+    starts = latin_hypercube_starts(spec, n, spec.multistart_seed)
+    budget = SEARCH_ITERATIONS * (len(spec.variables) + 1) * len(scenarios)
+    say(f"local searches on the simulator from {n} Latin-hypercube starts "
+        f"(seed {spec.multistart_seed})")
+    tic = time.perf_counter()
+    out = []
+    for i, values in enumerate(starts):
+        search = epigraph_search(problem, scenarios, values, max_simulations=budget, deadline=deadline)
+        entry = {"start": values, **search.report(), "verified": False}
+        if search.values is not None:
+            verification = _verify(spec_optimum_of(problem, search.values), scenarios, spec.criteria)
+            if _verified(spec, verification, margin, problem):
+                value = simulated_objective(spec, verification)
+                value = search.objective if value is None else value
+                entry.update(verified=True, objective=value, values=search.values)
+                kept.append({"objective": value, "values": dict(search.values),
+                             "source": f"simulator start {i + 1}"})
+        out.append(entry)
+        if _past(deadline):
+            break
+    return {"count": n, "seed": spec.multistart_seed, "searches": out,
+            "method": "the local search of the certificate over the whole bounds, from "
+                      "seeded Latin-hypercube starts (scipy.stats.qmc)",
+            "wall_time_s": time.perf_counter() - tic}
+
+
+def _rephase_budget(mesh) -> int:
+    """IPOPT iterations of an NLP solved after the first converged one."""
+    return max(MIN_REPHASE_ITERATIONS, REPHASE_ITERATIONS * mesh.first_iterations)
+
+
 def _past(deadline: float | None) -> bool:
     return deadline is not None and time.perf_counter() >= deadline
 
@@ -708,7 +773,7 @@ def _verified(spec, verification, margin, problem) -> bool:
         _excursion_shortfall(verification, spec) == 0.0 and _constraints_kept(problem, verification)
 
 
-def _polish_start(spec, sol, verification, verified, better, polish_from, kept):
+def _polish_start(spec, sol, verification, verified, better, polish_from, kept, converged):
     """Where the simulator's polish starts, as (values, objective, origin),
     or None when the solve's design stands (issue 24 items 2 and 3):
 
@@ -718,7 +783,8 @@ def _polish_start(spec, sol, verification, verified, better, polish_from, kept):
       iterate, re-simulated) beats the design the solve ends with by more
       than the certificate's threshold: that one;
     - nothing the solve ends with is verified: the best verified design met,
-      else the last NLP's point, its feasibility restored on the simulator.
+      else the last converged NLP's optimum (else the last NLP's point),
+      its feasibility restored on the simulator.
     """
     best = min(kept, key=lambda k: k["objective"]) if kept else None
     if better is not None:
@@ -734,8 +800,9 @@ def _polish_start(spec, sol, verification, verified, better, polish_from, kept):
     if values is not None:
         return values, objective, origin
     if not verified:
-        return (sol.variables, None, f"the last NLP's point ({sol.status}, not verified): "
-                                     "its feasibility restored on the simulator")
+        last = converged or sol
+        what = "optimum" if last.status == "optimal" else f"point ({last.status})"
+        return last.variables, None, f"the last NLP's {what}, not verified, its feasibility restored"
     return None
 
 
@@ -751,8 +818,13 @@ def _bound_side(variable, value: float) -> str | None:
 
 def spec_optimum(problem, sol):
     """The problem with the NLP's design values filled in."""
+    return spec_optimum_of(problem, sol.variables)
+
+
+def spec_optimum_of(problem, values: dict):
+    """The problem with the design ``values`` (variable name -> value) filled in."""
     data = editable_data(problem)
-    for path, value in expand_linked(problem.design.variables, sol.variables).items():
+    for path, value in expand_linked(problem.design.variables, values).items():
         data = set_path(data, path, value)
     return problem_from_dict(data, source=problem.source)
 

@@ -82,6 +82,17 @@ class Design(StrictModel):
     # s: wall-time budget of one solve; past it the solve returns its best
     # verified design (docs/design.md)
     max_seconds: Annotated[Real, Field(gt=0)] | None = None
+    # local searches on the simulator from this many seeded Latin-hypercube
+    # starts after the NLP (designer.design.solve); None: 3 for problems of
+    # at most 8 variables without a multistart, else 0
+    simulator_starts: Annotated[int, Field(strict=True, ge=0, le=64)] | None = None
+
+    @property
+    def simulator_start_count(self) -> int:
+        """The simulator starts the solve runs (``simulator_starts`` resolved)."""
+        if self.simulator_starts is not None:
+            return self.simulator_starts
+        return 3 if len(self.variables) <= 8 and self.multistart == 0 else 0
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
     margin: Annotated[Real, Field(ge=0)] | None = None
     variables: list[DesignVariable] = Field(min_length=1)
