@@ -13,6 +13,11 @@ Run ``python benchmarks/design_suite.py [--count 20] [--seed 0] [--only I,J]
 - zone margins of 0.02 or 0.05 m, end gaps of none, 0.3 or 0.5 m, and
   scenarios of one strap-on's weaker springs or of the tail-off thrust.
 
+The problem files of ``benchmarks/problems/`` run first: issue 24's
+four-strap-on spring design (four strap-ons released 20 ms apart, both
+springs' stiffness and compression and the aft spring's position, 0.05 m
+margin, 0.4 m end gap, tail-off thrusts of 15, 20 and 25 kN).
+
 Each is solved by ``designer.solve`` and by the peer a user would write: a
 plain SLSQP multistart over the forward simulator with the exact criteria
 (:class:`designer.design.evaluate.Evaluator`: the same bounds, margins and
@@ -33,6 +38,7 @@ import argparse
 import json
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -226,26 +232,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", default=None, help="comma-separated problem indices")
     ap.add_argument("--json", default=None, help="write the rows to this file")
+    ap.add_argument("--no-files", action="store_true",
+                    help="skip the problem files of benchmarks/problems/ (run before the generated ones)")
     args = ap.parse_args(argv)
     problems = generate(args.seed, args.count)
     pick = range(args.count) if args.only is None else [int(i) for i in args.only.split(",")]
+    files = [] if args.no_files else sorted((HERE / "problems").glob("*.toml"))
+    queue = [tomllib.loads(f.read_text()) for f in files] + [problems[i] for i in pick]
     rows = []
-    print(f"{'problem':<14} {'designer':>12} {'s':>7} {'V':>2}{'C':>2} {'SLSQP x4':>12} {'s':>7}  "
+    print(f"{'problem':<26} {'designer':>12} {'s':>7} {'V':>2}{'C':>2} {'SLSQP x4':>12} {'s':>7}  "
           "verdict    what")
-    for i in pick:
-        row = run_one(problems[i])
+    for data in queue:
+        row = run_one(data)
         rows.append(row)
         d, p = row["designer"], row["slsqp"]
         fmt = lambda x: f"{x:12.6g}" if x is not None else f"{'none':>12}"  # noqa: E731
         verdict = "no worse" if row["no_worse"] else "WORSE" if d["verified"] else "FAILED"
-        print(f"{row['name']:<14} {fmt(d['objective'])} {d['wall_time_s']:7.1f} "
+        print(f"{row['name']:<26} {fmt(d['objective'])} {d['wall_time_s']:7.1f} "
               f"{'y' if d['verified'] else 'n':>2}{'y' if d['certified'] else 'n':>2} "
               f"{fmt(p['objective'])} {p['wall_time_s']:7.1f}  {verdict:<10} {row['description']}"
               + (f"\n    error: {row['failure']}" if row["failure"] else ""), flush=True)
     ratios = [r["designer"]["wall_time_s"] / r["slsqp"]["wall_time_s"] for r in rows]
+    verified = sum(r["designer"]["verified"] for r in rows)
+    certified = sum(r["designer"]["certified"] for r in rows)
     print(f"\ndesigner no worse than the SLSQP multistart (within {IMPROVEMENT:.1%}) on "
-          f"{sum(r['no_worse'] for r in rows)} of {len(rows)}; verified {sum(r['designer']['verified'] for r in rows)}, "
-          f"certified {sum(r['designer']['certified'] for r in rows)}; median time ratio "
+          f"{sum(r['no_worse'] for r in rows)} of {len(rows)}; verified {verified}, "
+          f"certified {certified}; median time ratio "
           f"designer / SLSQP {np.median(ratios):.2f} (min {min(ratios):.2f}, max {max(ratios):.2f})")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))

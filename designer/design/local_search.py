@@ -57,6 +57,8 @@ MIN_RADIUS = 1e-5
 PENALTY = 1e3
 """Merit of a violated condition: relative objective per metre (or per
 unit of a relative condition) of the largest shortfall."""
+AIM = 1e-6
+"""m (or relative): where a step aims inside the conditions a design keeps."""
 ACCEPT = 0.1
 """A trial is taken when the merit falls by this fraction of its prediction."""
 BUNDLE = 12
@@ -236,6 +238,16 @@ def epigraph_search(problem, scenarios: list[dict], values: dict, *, radius: flo
                 zt = np.clip(z + d, lower, upper)
                 trial = run(zt)
                 rho = (merit0 - _merit(trial, J_ref)) / pred
+                if rho <= ACCEPT and _violation(trial) > 0.0 and trial.objective < e.objective:
+                    # better but just outside a curved condition: one
+                    # second-order correction back onto it (the trial's
+                    # values, this design's gradients)
+                    zc = _corrected(cp, zt, trial.conditions, here, lower, upper)
+                    if zc is not None:
+                        corrected = run(zc)
+                        rho_c = (merit0 - _merit(corrected, J_ref)) / pred
+                        if rho_c > rho:
+                            zt, trial, rho = zc, corrected, rho_c
                 if rho > ACCEPT:
                     z, e = zt, trial
                     here = linearise(z, e)
@@ -325,6 +337,18 @@ class _Plane:
     C: np.ndarray
 
 
+def _corrected(cp, zt, conditions, here: _Plane, lower, upper):
+    """The least step from ``zt`` onto its linearised conditions (aiming
+    :data:`AIM` inside), with ``here``'s gradients; None when it fails."""
+    d = cp.Variable(len(zt))
+    cons = [conditions + here.C @ d >= AIM, zt + d >= lower, zt + d <= upper]
+    try:
+        cp.Problem(cp.Minimize(cp.sum_squares(d)), cons).solve()
+    except cp.error.SolverError:
+        return None
+    return None if d.value is None else np.clip(zt + np.asarray(d.value, dtype=float), lower, upper)
+
+
 def _model_value(plane: _Plane, z) -> float:
     """The largest piece of ``plane``'s model at ``z`` (relative to the objective)."""
     f = plane.f + plane.F @ (z - plane.z)
@@ -349,7 +373,12 @@ def _step(cp, planes: list, here: _Plane, z, lower, upper, r):
         elif len(f):
             cons.append(f + b.F @ d <= t)
     if len(here.c):
-        cons.append(here.c + here.C @ d >= -s)
+        # kept conditions aim a little inside: a step along a curved active
+        # condition otherwise lands just outside it, and the penalty
+        # rejects it at every radius (a generated four-strap-on design's
+        # end gap, 2e-5 m from its bound)
+        aim = np.where(here.c >= 0.0, AIM, 0.0)
+        cons.append(here.c + here.C @ d >= aim - s)
     problem = cp.Problem(cp.Minimize(t + PENALTY * s + PROXIMAL * cp.sum_squares(d)), cons)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Solution may be inaccurate")
