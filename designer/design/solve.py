@@ -81,6 +81,13 @@ transcription ran for minutes without converging). A stalled solve counts
 as failed, and the simulator's certificate and polish take over from the
 verified design before it."""
 MIN_REPHASE_ITERATIONS = 30
+FIRST_ITERATIONS = {"exact": 3000, "limited-memory": 500}
+"""IPOPT iterations of the first NLP. A quasi-Newton solve that needs more
+is creeping: a generated three-strap-on thruster design's first NLP took
+tiny full steps (2e-3) for more than 650 iterations, 100 s, its objective
+falling 1e-4 per iteration. The bundled ones converge in 20 to 74. A
+stopped solve's last iterate is simulated, kept if verified, and the
+simulator's recovery goes on from the NLP's point."""
 BACKOFF_FACTOR = 1.25
 """The back-off adds this times the shortfall (+1 µm): the dip between
 collocation points barely changes with it, so a little over one suffices."""
@@ -607,7 +614,8 @@ def _solve_verified(problem, scenarios, warm, mesh, history, margin, say, verbos
             return previous or solved
         if mesh.nlp is None:  # a new mesh or new phases: transcribe; a back-off only re-solves
             say(f"building the NLP on {mesh.intervals} intervals and solving it (IPOPT)")
-            budget = 3000 if not mesh.first_iterations else _rephase_budget(mesh)
+            budget = (FIRST_ITERATIONS[spec.transcription.hessian] if not mesh.first_iterations
+                      else _rephase_budget(mesh))
             mesh.nlp_solves = 0
             mesh.nlp = DesignNLP(problem, scenarios, mesh.start, mesh.intervals, verbose=verbose,
                                  max_iter=budget, max_wall_time=_remaining(deadline))
@@ -795,7 +803,8 @@ def _polish_start(spec, sol, verification, verified, better, polish_from, kept, 
         values, objective, origin = None, simulated_or_exact(spec, sol, verification), None
     else:
         values, objective, origin = None, np.inf, None
-    if best is not None and best["objective"] < objective - IMPROVEMENT * abs(objective):
+    if best is not None and (not np.isfinite(objective) or
+                             best["objective"] < objective - IMPROVEMENT * abs(objective)):
         return best["values"], best["objective"], f"the best verified design met ({best['source']})"
     if values is not None:
         return values, objective, origin
