@@ -19,6 +19,10 @@ its number of cores. In a process that is itself a worker (a multistart
 start), or whose main module a new process cannot import (a script on
 standard input), the polish runs in this process when asked, with the
 same result.
+
+:class:`Beside` is the same machinery for any function: the solve's
+simulator starts (:func:`designer.design.solve.search_from_starts`) run in
+it beside the first NLP.
 """
 
 from __future__ import annotations
@@ -34,10 +38,10 @@ MIN_VARIABLES = 5000
 """NLPs with fewer variables re-solve in less than a process takes to start."""
 
 
-def _run(conn: Connection, problem, scenarios, values) -> None:
+def _run(conn: Connection, function, args) -> None:
     try:
-        conn.send(("ok", polish(problem, scenarios, values)))
-    except Exception as exc:  # reported to the solve, which polishes itself
+        conn.send(("ok", function(*args)))
+    except Exception as exc:  # reported to the solve, which runs it itself
         conn.send(("error", repr(exc)))
     finally:
         conn.close()
@@ -50,44 +54,36 @@ def _main_importable() -> bool:
     return path is None or os.path.exists(path)
 
 
-class SidePolish:
-    """A polish of ``values`` (variable name -> value) started now.
+class Beside:
+    """``function(*args)`` started now in a second process ("spawn": no
+    CasADi state shared), or run here when asked if this process is itself
+    a worker or its main module cannot be imported: the same result either
+    way. ``function`` must be a module-level function."""
 
-    Parameters
-    ----------
-    problem, scenarios
-        As for :func:`designer.design.certificate.polish`.
-    values : dict
-        The verified optimum to polish.
-    start_objective : float
-        Its objective (simulated), for the report.
-    """
-
-    def __init__(self, problem, scenarios: list[dict], values: dict, start_objective: float):
-        self.start_objective = start_objective
-        self._args = (problem, scenarios, dict(values))
+    def __init__(self, function, *args):
+        self._function, self._args = function, args
         self._outcome: tuple | None = None
         self._process = None
         if multiprocessing.parent_process() is None and _main_importable():
-            context = multiprocessing.get_context("spawn")  # no CasADi state shared
+            context = multiprocessing.get_context("spawn")
             self._conn, child = context.Pipe(duplex=False)
-            self._process = context.Process(target=_run, args=(child, *self._args), daemon=True)
+            self._process = context.Process(target=_run, args=(child, function, args), daemon=True)
             self._process.start()
             child.close()
 
-    def result(self) -> tuple | None:
-        """``(values, passes)`` of the polish (waiting for it), or None if it failed."""
+    def result(self):
+        """The function's value (waiting for it), or None if it failed."""
         if self._outcome is None:
             if self._process is None:
                 try:
-                    self._outcome = ("ok", polish(*self._args))
+                    self._outcome = ("ok", self._function(*self._args))
                 except Exception as exc:
                     self._outcome = ("error", repr(exc))
             else:
                 try:
                     self._outcome = self._conn.recv()
                 except EOFError:  # the process died
-                    self._outcome = ("error", "the polish process ended without a result")
+                    self._outcome = ("error", "the second process ended without a result")
                 self.close()
         kind, value = self._outcome
         return value if kind == "ok" else None
@@ -102,4 +98,26 @@ class SidePolish:
             self._process = None
 
 
-__all__ = ["SidePolish", "MIN_VARIABLES"]
+class SidePolish(Beside):
+    """A polish of ``values`` (variable name -> value) started now.
+
+    Parameters
+    ----------
+    problem, scenarios
+        As for :func:`designer.design.certificate.polish`.
+    values : dict
+        The verified optimum to polish.
+    start_objective : float
+        Its objective (simulated), for the report.
+    """
+
+    def __init__(self, problem, scenarios: list[dict], values: dict, start_objective: float):
+        self.start_objective = start_objective
+        super().__init__(polish, problem, scenarios, dict(values))
+
+    def result(self) -> tuple | None:
+        """``(values, passes)`` of the polish (waiting for it), or None if it failed."""
+        return super().result()
+
+
+__all__ = ["Beside", "SidePolish", "MIN_VARIABLES"]

@@ -354,6 +354,10 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     history: list = []
     kept: list = []  # every verified design met: {"objective", "values", "source"}
     deadline = time.perf_counter() + spec.max_seconds if spec.max_seconds is not None else None
+    side_starts = None  # the simulator starts, beside the first NLP
+    if given is None and spec.simulator_start_count:
+        say(f"starting {spec.simulator_start_count} local searches on the simulator beside the NLP")
+        side_starts = side_polish.Beside(search_from_starts, problem, scenarios, spec.max_seconds)
     mesh = _Mesh(spec.transcription.intervals)
     warm = None
     certificate = None
@@ -408,8 +412,8 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
         else:
             warm = certificate.values
     searches = None
-    if given is None and spec.simulator_start_count and not _past(deadline):
-        searches = _simulator_starts(problem, scenarios, margin, kept, deadline, say)
+    if side_starts is not None:
+        searches = _simulator_starts(problem, scenarios, margin, kept, side_starts, say)
     source, polished, recovery = "nlp", None, None
     start_polish = _polish_start(spec, sol, verification, verified, better, polish_from, kept,
                                  converged)
@@ -723,25 +727,41 @@ SEARCH_ITERATIONS = 60
 """A simulator start's local search may spend this many iterations' simulations."""
 
 
-def _simulator_starts(problem, scenarios, margin, kept, deadline, say) -> dict:
+def search_from_starts(problem, scenarios: list[dict], seconds: float | None) -> list:
+    """The simulator starts' local searches (:func:`_simulator_starts`), a
+    module-level function so that a second process can run it: one
+    (start, search) per seeded Latin-hypercube start, within ``seconds``
+    (None: no time limit)."""
+    spec = problem.design
+    deadline = time.perf_counter() + seconds if seconds is not None else None
+    budget = SEARCH_ITERATIONS * (len(spec.variables) + 1) * len(scenarios)
+    out = []
+    for values in latin_hypercube_starts(spec, spec.simulator_start_count, spec.multistart_seed):
+        out.append((values, epigraph_search(problem, scenarios, values, max_simulations=budget,
+                                            deadline=deadline)))
+        if _past(deadline):
+            break
+    return out
+
+
+def _simulator_starts(problem, scenarios, margin, kept, searches, say) -> dict:
     """Local searches on the simulator from seeded Latin-hypercube starts
     (issue 24 item 4: a user's problem has local optima the NLP's one start
     does not reach; a plain SLSQP multistart found a design 28 % better
-    than designer's on a generated three-strap-on spring design). Each
-    search's best design is verified and, when verified, kept: the solve
-    polishes the best kept design if it beats its own by more than the
-    certificate's threshold. The simulation budget makes the result the
-    same on any machine; ``deadline`` only cuts it short."""
+    than designer's on a generated three-strap-on spring design). They run
+    in a second process beside the first NLP (``searches``, a
+    :class:`side_polish.Beside` of :func:`search_from_starts`). Each
+    search's best design is verified here and, when verified, kept: the
+    solve polishes the best kept design if it beats its own by more than
+    the certificate's threshold. The simulation budget makes the result the
+    same on any machine; only ``max_seconds`` cuts it short."""
     spec = problem.design
     n = spec.simulator_start_count
-    starts = latin_hypercube_starts(spec, n, spec.multistart_seed)
-    budget = SEARCH_ITERATIONS * (len(spec.variables) + 1) * len(scenarios)
     say(f"local searches on the simulator from {n} Latin-hypercube starts "
-        f"(seed {spec.multistart_seed})")
+        f"(seed {spec.multistart_seed}): waiting for them")
     tic = time.perf_counter()
     out = []
-    for i, values in enumerate(starts):
-        search = epigraph_search(problem, scenarios, values, max_simulations=budget, deadline=deadline)
+    for i, (values, search) in enumerate(searches.result() or []):
         entry = {"start": values, **search.report(), "verified": False}
         if search.values is not None:
             verification = _verify(spec_optimum_of(problem, search.values), scenarios, spec.criteria)
@@ -752,12 +772,12 @@ def _simulator_starts(problem, scenarios, margin, kept, deadline, say) -> dict:
                 kept.append({"objective": value, "values": dict(search.values),
                              "source": f"simulator start {i + 1}"})
         out.append(entry)
-        if _past(deadline):
-            break
     return {"count": n, "seed": spec.multistart_seed, "searches": out,
             "method": "the local search of the certificate over the whole bounds, from "
-                      "seeded Latin-hypercube starts (scipy.stats.qmc)",
-            "wall_time_s": time.perf_counter() - tic}
+                      "seeded Latin-hypercube starts (scipy.stats.qmc), in a second process "
+                      "beside the first NLP",
+            "wall_time_s": sum(e["wall_time_s"] for e in out),
+            "waited_s": time.perf_counter() - tic}
 
 
 def _rephase_budget(mesh) -> int:
