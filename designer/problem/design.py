@@ -83,8 +83,8 @@ class Design(StrictModel):
     # verified design (docs/design.md)
     max_seconds: Annotated[Real, Field(gt=0)] | None = None
     # local searches on the simulator from this many seeded Latin-hypercube
-    # starts after the NLP (designer.design.solve); None: 3 for problems of
-    # at most 8 variables without a multistart, else 0
+    # starts beside the NLP (designer.design.solve); None: 3 for problems of
+    # at most 8 variables without a multistart or [design.reliability], else 0
     simulator_starts: Annotated[int, Field(strict=True, ge=0, le=64)] | None = None
 
     @property
@@ -92,7 +92,9 @@ class Design(StrictModel):
         """The simulator starts the solve runs (``simulator_starts`` resolved)."""
         if self.simulator_starts is not None:
             return self.simulator_starts
-        return 3 if len(self.variables) <= 8 and self.multistart == 0 else 0
+        # the reliability loop's solves start from the last optimum, as a
+        # multistart's starts do: none by default
+        return 3 if len(self.variables) <= 8 and self.multistart == 0 and self.reliability is None else 0
     criteria: list[Criterion] = Field(default_factory=zone_only, min_length=1)
     margin: Annotated[Real, Field(ge=0)] | None = None
     variables: list[DesignVariable] = Field(min_length=1)
