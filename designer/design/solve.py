@@ -415,7 +415,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
     if side_starts is not None:
         searches = _simulator_starts(problem, scenarios, margin, kept, side_starts, say)
     source, polished, recovery = "nlp", None, None
-    start_polish = _polish_start(spec, sol, verification, verified, better, polish_from, kept,
+    start_polish = polish_start(spec, sol, verification, verified, better, polish_from, kept,
                                  converged)
     if start_polish is not None:
         from_values, from_objective, origin = start_polish
@@ -801,7 +801,7 @@ def _verified(spec, verification, margin, problem) -> bool:
         _excursion_shortfall(verification, spec) == 0.0 and _constraints_kept(problem, verification)
 
 
-def _polish_start(spec, sol, verification, verified, better, polish_from, kept, converged):
+def polish_start(spec, sol, verification, verified, better, polish_from, kept, converged):
     """Where the simulator's polish starts, as (values, objective, origin),
     or None when the solve's design stands (issue 24 items 2 and 3):
 

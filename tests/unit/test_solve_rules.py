@@ -7,7 +7,7 @@ each, so the rules are tested here as the functions the solve calls.
 
 import pytest
 
-from designer.design.solve import MAX_REPHASES, MAX_ROUNDS, RESOLVE_GAIN, after_certificate, rephase_step
+from designer.design.solve import MAX_REPHASES, MAX_ROUNDS, RESOLVE_GAIN, after_certificate, polish_start, rephase_step
 
 
 @pytest.mark.parametrize("changed, seen, verified, rephased, rephases, expected", [
@@ -33,3 +33,55 @@ def test_rephase_step(changed, seen, verified, rephased, rephases, expected):
 ])
 def test_after_certificate(certified, improvement, rounds, failed, expected):
     assert after_certificate(certified, improvement, rounds, failed) == expected
+
+
+class _Spec:
+    objective = "total_impulse"  # exact from the parameters: no simulation needed
+    objective_scenario = "worst"
+
+
+class _Sol:
+    def __init__(self, objective, status="optimal", variables=None):
+        self.objective, self.status = objective, status
+        self.variables = variables or {"x": objective}
+
+
+class _Better:
+    values, best_objective = {"x": 90.0}, 90.0
+
+
+def _kept(*objectives):
+    return [{"objective": v, "values": {"x": v}, "source": f"design {v}"} for v in objectives]
+
+
+def testpolish_start_keeps_a_verified_optimum_nothing_beats():
+    """Verified, no better design from the certificate, and the best kept
+    design within the certificate's 0.1 %: the solve's design stands."""
+    sol = _Sol(100.0)
+    assert polish_start(_Spec, sol, [], True, None, None, _kept(100.0, 99.95), sol) is None
+
+
+def testpolish_start_takes_the_best_verified_design_met():
+    """A kept design more than 0.1 % better than the solve's: polished instead
+    (issue 24: a re-phased NLP's 41.77 N m had been dropped for 53.58)."""
+    sol = _Sol(100.0)
+    values, objective, origin = polish_start(_Spec, sol, [], True, None, None, _kept(100.0, 80.0), sol)
+    assert values == {"x": 80.0} and objective == 80.0 and "best verified design met" in origin
+
+
+def testpolish_start_prefers_the_better_of_certificate_and_kept():
+    sol = _Sol(100.0)
+    assert polish_start(_Spec, sol, [], True, _Better, None, _kept(95.0), sol)[1] == 90.0
+    assert polish_start(_Spec, sol, [], True, _Better, None, _kept(70.0), sol)[1] == 70.0
+
+
+def testpolish_start_recovers_an_unverified_solve():
+    """Nothing verified: the best kept design (an infinite objective must
+    not hide it), else the last converged NLP's optimum, else its point."""
+    failed = _Sol(50.0, status="failed", variables={"x": 1.0})
+    converged = _Sol(60.0, variables={"x": 2.0})
+    assert polish_start(_Spec, failed, [], False, None, None, _kept(70.0), converged)[1] == 70.0
+    values, objective, origin = polish_start(_Spec, failed, [], False, None, None, [], converged)
+    assert values == {"x": 2.0} and objective is None and "optimum" in origin
+    values, _, origin = polish_start(_Spec, failed, [], False, None, None, [], None)
+    assert values == {"x": 1.0} and "failed" in origin
