@@ -50,7 +50,7 @@ from designer.problem import scenarios as scenario_mod
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, save_document
+from designer.results.files import atomic_write_text, remove_stale_report, save_document
 from designer.simulation.metrics import moment_rms
 from designer.simulation.run import simulate
 
@@ -136,6 +136,7 @@ class DesignResult:
         """Write design.json, design.toml and the figures."""
 
         directory = Path(directory)
+        remove_stale_report(directory)
         out = [*save_document(directory, "design.json", self.summary),
                atomic_write_text(directory / "design.toml", self.design_toml)]
         if figures:

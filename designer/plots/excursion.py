@@ -100,8 +100,10 @@ def _geometry_panel(gx, zx, hist, j):
     D, d = g["core_diameter"], g["strapon_diameter"]
     lf, la = g["strapon_forward_length"], g["strapon_aft_length"]
     s_pts = _strapon(at["r"], at["h"], at["theta3"], lf, la, d)
+    # the core drawn at its full length, the view clipped to the strap-on's
+    # reach: a core cut at the reach looked as if it ended there (issue 28)
     reach = np.max(np.abs(s_pts[:, 1])) + 1.5
-    cf, cb = min(g["core_forward_length"], reach), min(g["core_aft_length"], reach)
+    cf, cb = g["core_forward_length"], g["core_aft_length"]
     zeta = at["zeta"]
     psi = at["direction"] * zeta
     gx.add_patch(Polygon(_core(D, cf, cb, 0.0), closed=True, color="0.8", label="core"))
@@ -126,7 +128,7 @@ def _geometry_panel(gx, zx, hist, j):
         zx.set_axis_off()
     gx.set_aspect("equal")
     gx.set_xlim(-D / 2 - 0.3, s_pts[:, 0].max() + 0.4)
-    gx.set_ylim(min(-cb, s_pts[:, 1].min()) - 0.5, max(cf, s_pts[:, 1].max()) + 0.5)
+    gx.set_ylim(min(-min(cb, reach), s_pts[:, 1].min()) - 0.5, max(min(cf, reach), s_pts[:, 1].max()) + 0.5)
     gx.set_xlabel("Radial distance from the core axis r (m)")
     gx.set_ylabel("Height above the core centre of mass h (m)")
     gx.set_title(title, fontsize=9)

@@ -68,9 +68,13 @@ def plot_snapshots(result, *, filename=None, count: int = 6):
     else:
         fig, ax = plt.subplots(figsize=(5, 7))
     D = size.core_diameter
-    h_lo = -min(size.core_aft_length, size.strapon_aft_length + 2)
+    # the core at its full length (issue 28: cut at the strap-on's aft end
+    # + 2 m, a 15 m aft core ended at -7 m, and a strap-on still alongside
+    # it looked clear); the view keeps its aft end, where strap-ons pass
+    h_lo = -size.core_aft_length - 0.5
     h_hi = min(size.core_forward_length, size.strapon_forward_length + 2)
-    ax.add_patch(Rectangle((-D / 2, h_lo), D, h_hi - h_lo, color="0.7", label="core"))
+    ax.add_patch(Rectangle((-D / 2, -size.core_aft_length), D,
+                           size.core_aft_length + size.core_forward_length, color="0.7", label="core"))
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(idx)))
     extent = []
     for k, col in zip(idx, colors):

@@ -42,12 +42,9 @@ import markupsafe
 from designer.model.metrics import ZERO_FORCE, ZERO_MOMENT
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.units import path_text
-from designer.results.files import TIMING_FILE, atomic_write_text, merge_timings
+from designer.results.files import REPORT_NAME, TIMING_FILE, atomic_write_text, merge_timings
 from designer.studies import compare
 from designer.version import __version__
-
-REPORT_NAME = "report.html"
-"""Default file name of the page, written into the results folder."""
 
 _MIME = {".png": "image/png", ".gif": "image/gif"}
 

@@ -174,3 +174,20 @@ def save_document(directory: Path, name: str, document: dict, compact: bool = Fa
         previous[name] = timings
         written.append(atomic_write_text(path, to_json(previous)))
     return written
+
+
+REPORT_NAME = "report.html"
+"""The HTML report of a results folder (``designer report``)."""
+
+
+def remove_stale_report(directory: Path) -> bool:
+    """Remove ``directory``'s report.html, if any, before new results are
+    written there: a report never describes other results than those
+    beside it (``designer report DIR`` writes a fresh one). True when one
+    was removed."""
+    path = Path(directory) / REPORT_NAME
+    if path.is_file() or path.is_symlink():
+        path.unlink()
+        return True
+    return False
+

@@ -16,7 +16,7 @@ from designer.model.rotations import rot_x
 from designer.model.state import ROW_ANGLES, ROW_RATES, VELOCITY
 from designer.problem.load import as_problem, with_values
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, to_json, trajectory_csv
+from designer.results.files import atomic_write_text, remove_stale_report, to_json, trajectory_csv
 from designer.simulation import completion
 from designer.simulation.metrics import disturbance_summary
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
@@ -116,6 +116,7 @@ class SimulationResult:
         """Write ``summary.json``, ``trajectory.csv`` and the figures
         (docs/conventions.md, output files); each file atomically."""
         directory = Path(directory)
+        remove_stale_report(directory)
         written = [
             atomic_write_text(directory / "summary.json", to_json(self.summary)),
             atomic_write_text(directory / "trajectory.csv",

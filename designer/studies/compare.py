@@ -40,7 +40,7 @@ from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.problem.load import as_problem
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, to_json
+from designer.results.files import atomic_write_text, remove_stale_report, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
 from designer.simulation.run import simulate
 from designer.studies.montecarlo import montecarlo
@@ -120,6 +120,7 @@ class ComparisonResult:
         """
 
         directory = Path(directory)
+        remove_stale_report(directory)
         written = [
             atomic_write_text(directory / "comparison.json", to_json(self.document)),
             atomic_write_text(directory / "comparison.csv", comparison_csv(self.document)),

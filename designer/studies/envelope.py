@@ -45,7 +45,7 @@ from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.schema import Problem
-from designer.results.files import save_document, to_json
+from designer.results.files import remove_stale_report, save_document, to_json
 from designer.simulation import completion
 from designer.simulation.trajectory import RTOL, compiled_model, integrate, schedule
 from designer.studies import memory, region
@@ -121,6 +121,7 @@ class EnvelopeResult:
         """Write ``envelope.json`` and the figures into ``directory``."""
 
         directory = Path(directory)
+        remove_stale_report(directory)
         written = save_document(directory, "envelope.json", self.document, compact=True)
         if figures:
             from designer.plots.envelope import envelope_figures

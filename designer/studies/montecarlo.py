@@ -52,7 +52,7 @@ from designer.problem import limits
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
-from designer.results.files import atomic_write_text, save_document, to_json
+from designer.results.files import atomic_write_text, remove_stale_report, save_document, to_json
 from designer.simulation.run import simulate
 from designer.studies import memory
 from designer.studies.checkpoint import Checkpoint, fingerprint
@@ -111,6 +111,7 @@ class MonteCarloResult:
         the figures into ``directory``."""
 
         directory = Path(directory)
+        remove_stale_report(directory)
         written = [*save_document(directory, "montecarlo.json", self.document),
                    atomic_write_text(directory / "samples.csv", self.samples_csv())]
         for name, text in self.worst_files.items():

@@ -261,3 +261,16 @@ def test_no_core_moment_figure_of_zeros():
     assert not comparison_has_moment(SimpleNamespace(runs=runs))
     runs.append(SimpleNamespace(moment=(t, np.full(5, 2.0))))
     assert comparison_has_moment(SimpleNamespace(runs=runs))
+
+
+def test_snapshots_draw_the_core_at_its_full_length():
+    """The core's rectangle spans its whole aft and forward length (issue
+    28: it was cut at the strap-on's aft end + 2 m, so a 10 m aft core
+    seemed to end at -6 m), and the view shows its aft end."""
+    result = designer.simulate(PROBLEMS / "config-a-example1-case1.toml", estimate_error=False)
+    fig = plot_snapshots(result)
+    core = [p for p in fig.axes[0].patches if isinstance(p, Rectangle)][0]
+    size = result.problem.core
+    assert core.get_y() == pytest.approx(-size.aft_length, abs=1e-12)
+    assert core.get_height() == pytest.approx(size.aft_length + size.forward_length, abs=1e-12)
+    assert fig.axes[0].get_ylim()[0] < -size.aft_length

@@ -341,3 +341,14 @@ def test_rounding_noise_on_the_core_reads_zero(tmp_path):
     text = _parse(designer.report(tmp_path)).plain
     assert "peak mechanism moment on the core (N m) zero (below 1e-6)" in text
     assert "1.4e-13" not in text and "4100" in text
+
+
+def test_new_results_remove_a_stale_report(tmp_path):
+    """A report never describes other results than those beside it (issue
+    28): saving new results into a folder removes its old report.html."""
+    stale = tmp_path / "report.html"
+    stale.write_text("<html>the previous run</html>")
+    problems = Path(__file__).resolve().parents[2] / "problems"
+    designer.simulate(problems / "config-a-example1-case1.toml").save(tmp_path, figures=False)
+    assert not stale.exists()
+    assert (tmp_path / "summary.json").is_file()
