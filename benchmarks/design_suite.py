@@ -51,6 +51,7 @@ sys.path.insert(0, str(HERE.parent))
 import designer  # noqa: E402
 from designer.design.certificate import IMPROVEMENT  # noqa: E402
 from designer.design.evaluate import Evaluator  # noqa: E402
+from designer.design.local_search import scaling  # noqa: E402
 from designer.problem.load import problem_from_dict  # noqa: E402
 from designer.problem.paths import numeric_leaves, problem_data  # noqa: E402
 from designer.problem.scenarios import expand  # noqa: E402
@@ -173,10 +174,7 @@ def slsqp_multistart(problem, starts: int = PEER_STARTS, seed: int = 0) -> dict:
     leaves = numeric_leaves(problem_data(problem))
     names = [v.name for v in spec.variables]
     x0 = np.array([v.initial if v.initial is not None else leaves[v.name] for v in spec.variables])
-    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(x), 1e-9)
-                      for v, x in zip(spec.variables, x0)])
-    lo = np.array([v.lower for v in spec.variables]) / scale
-    up = np.array([v.upper for v in spec.variables]) / scale
+    scale, lo, up = scaling(spec, dict(zip(names, x0)))  # the certificate's scaling
     tic = time.perf_counter()
     ev = Evaluator(problem, expand(problem))
     cache: dict = {}

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from designer.design.evaluate import Evaluator
-from designer.design.local_search import epigraph_search
+from designer.design.local_search import epigraph_search, scaling
 
 FD_STEP = 1e-4
 """Central-difference step, in units of each variable's scale."""
@@ -147,10 +147,7 @@ def certify(problem, scenarios: list[dict], values: dict, *, stop_early: bool = 
     tic = time.perf_counter()
     spec = problem.design
     names = [v.name for v in spec.variables]
-    scale = np.array([v.scale or max(abs(v.lower), abs(v.upper), abs(values[v.name]), 1e-9)
-                      for v in spec.variables])
-    lower = np.array([v.lower for v in spec.variables]) / scale
-    upper = np.array([v.upper for v in spec.variables]) / scale
+    scale, lower, upper = scaling(spec, values)
     z0 = np.clip(np.array([values[n] for n in names]) / scale, lower, upper)
     ev = Evaluator(problem, scenarios)
 
