@@ -21,6 +21,14 @@
    or finds a better design: the solve continues from it, by a new NLP or
    by the polish on the simulator alone (or keeps the second process's
    polish, when that is certified and better).
+6. Every verified design met is kept (a failed NLP's iterate is simulated
+   too), and so are the designs of the simulator starts
+   (:func:`search_from_starts`, local searches from seeded starts in a
+   second process beside the first NLP). The best kept design is polished
+   when it beats the solve's own by more than the certificate's threshold,
+   and an NLP optimum the simulator cannot verify is recovered on it
+   (:func:`polish_start`). ``[design] max_seconds`` stops new solves and
+   certificates and returns the best verified design.
 """
 
 from __future__ import annotations
