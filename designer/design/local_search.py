@@ -25,7 +25,8 @@ steps toward feasibility. A trial is taken when its exact merit falls by
 :data:`ACCEPT` of the predicted fall; when it does not, the model was wrong
 between the two designs (a kink): the trial's own linearisation joins the
 model, as in a bundle method, and r halves. From the coarse-mesh design
-this reaches 59.06 N m in 98 simulations.
+this reaches 41.77 N m in 794 simulations: the bundled optimum's basin
+(41.80 N m), 41 % below the point the old certificate passed.
 
 Every design simulated, its difference steps included, is judged by its
 *exact* objective and conditions: the result is the best design seen that

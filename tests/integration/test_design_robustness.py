@@ -92,14 +92,16 @@ def test_certificate_refuses_the_kinked_optimum():
 
 
 def test_local_search_beats_plain_slsqp_at_the_kink():
-    """From the same point inside the certificate's radius 0.1 the
-    epigraph search reaches at most 60 N m (measured 58.93; the issue's
-    independent search 63.28), where plain SLSQP on the peak itself stops
-    within 1 % of the start (measured 70.15): the peak's kinks stop it."""
+    """From the same point, with trust radii of at most 0.1, the epigraph
+    search walks into the bundled optimum's basin: at most 42.5 N m, 1.7 %
+    above the bundled optimum's 41.80 (measured 41.773 in 794 simulations;
+    the issue's independent search stopped at 63.28), where plain SLSQP on
+    the peak itself stops within 1 % of the start (measured 70.15): the
+    peak's kinks stop it."""
     problem = load_problem(SPRING)
     s = epigraph_search(problem, expand(problem), FALSE_CERTIFICATE, radius=0.1)
     assert s.start_objective == pytest.approx(70.5035, abs=1e-3)
-    assert s.values is not None and s.objective <= 60.0
+    assert s.values is not None and s.objective <= 42.5
     e = Evaluator(problem, expand(problem)).evaluate(s.values)
     assert e.conditions.min() >= 0.0 and e.objective == pytest.approx(s.objective, rel=1e-12)
     assert plain_slsqp(problem, FALSE_CERTIFICATE) > 0.99 * 70.5035
