@@ -157,8 +157,9 @@ def epigraph_search(problem, scenarios: list[dict], values: dict, *, radius: flo
     values : dict
         The start (variable name -> value); it need not be feasible.
     radius : float, optional
-        Largest trust radius in scaled variables (the infinity norm); the
-        whole bounds when None.
+        Largest trust radius in scaled variables (the infinity norm);
+        :data:`MAX_RADIUS` when None. The region moves with the design, so
+        either way the search may go anywhere in the bounds.
     max_simulations : int
         Forward simulations at most (all scenarios counted).
     deadline : float, optional
