@@ -18,7 +18,7 @@ here, at the verified optimum ``z`` (scaled variables):
    objective falls;
 4. a compass poll: ``z ± r e_i`` for the smallest radius, simulated (a
    direction the differences cannot see, e.g. across a kink of a piece);
-5. a bounded local search inside the largest radius
+5. a bounded local search from ``z`` with trust radii of at most the largest
    (:func:`designer.design.local_search.epigraph_search`: a trust-region
    bundle method on the epigraph of every local peak's moment vector and
    every event's corner, at most :data:`SEARCH_ITERATIONS` iterations'
@@ -67,8 +67,9 @@ SEARCH_ITERATIONS = 40
 METHOD = ("first-order check on the forward simulator: central differences of the "
           "objective pieces and near-active conditions, descent QP in the bounds (cvxpy) "
           "at trust radii 0.1, 0.02, 0.004, 0.001 with steps along it, a compass poll "
-          "at 0.02, 0.004, 0.001, and a bounded local search inside radius 0.1 (a "
-          "trust-region bundle method on the epigraph of every peak's moment vector); "
+          "at 0.02, 0.004, 0.001, and a bounded local search with trust radii of at most "
+          "0.1 (a trust-region bundle method on the epigraph of every peak's moment "
+          "vector); "
           f"certified when no feasible step improves the objective by more than "
           f"{IMPROVEMENT:.1%}")
 
