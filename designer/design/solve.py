@@ -768,7 +768,6 @@ def _simulator_starts(problem, scenarios, margin, kept, searches, say) -> dict:
     n = spec.simulator_start_count
     say(f"local searches on the simulator from {n} Latin-hypercube starts "
         f"(seed {spec.multistart_seed}): waiting for them")
-    tic = time.perf_counter()
     out = []
     for i, (values, search) in enumerate(searches.result() or []):
         entry = {"start": values, **search.report(), "verified": False}
@@ -785,8 +784,7 @@ def _simulator_starts(problem, scenarios, margin, kept, searches, say) -> dict:
             "method": "the local search of the certificate over the whole bounds, from "
                       "seeded Latin-hypercube starts (scipy.stats.qmc), in a second process "
                       "beside the first NLP",
-            "wall_time_s": sum(e["wall_time_s"] for e in out),
-            "waited_s": time.perf_counter() - tic}
+            "wall_time_s": sum(e["wall_time_s"] for e in out)}
 
 
 def _rephase_budget(mesh) -> int:
