@@ -109,12 +109,6 @@ class Search:
     stop: str
     wall_time_s: float
 
-    def improvement(self) -> float:
-        """(start - best) / |start|, relative; 0 when nothing better was found."""
-        if self.values is None or not np.isfinite(self.start_objective):
-            return 0.0
-        return max(0.0, (self.start_objective - self.objective) / max(abs(self.start_objective), 1e-300))
-
     def report(self) -> dict:
         return {"method": "trust-region bundle method on the epigraph of the objective's "
                           "smooth pieces (cvxpy cone programs), forward differences on the "
