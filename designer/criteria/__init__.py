@@ -56,3 +56,25 @@ def build_smooth(model, names) -> "casadi.Function":  # noqa: F821
             labels += [(name, j)] * len(row)
     return ca.Function("smooth_clearance", [x, t, model.p, mode], [ca.vertcat(*g)],
                        ["x", "t", "p", "mode"], ["g"]), labels
+
+
+def build_look_ahead(model, names) -> "casadi.Function":  # noqa: F821
+    """``look_ahead(x, t, p, mode, tau) -> g + tau dg/dt``, the smooth
+    constraints of :func:`build_smooth` extrapolated linearly ``tau``
+    seconds ahead, and their labels.
+
+    The design's window-end condition (docs/conventions.md §3, "When a
+    separation is complete"): at the window's end every entry must stay
+    above the margin ``tau`` = one more window ahead, so that the NLP, the
+    certificate and the local search keep to designs whose separating
+    strap-ons are not closing on the core when the window ends. dg/dt is
+    the total derivative along the one model's right-hand side (the core's
+    attitude is prescribed in time, hence the partial in t).
+    """
+    smooth, labels = build_smooth(model, names)
+    x, t, p, mode = model.x, model.t, model.p, model.mode
+    tau = ca.SX.sym("tau")
+    g = smooth(x, t, p, mode)
+    rate = ca.jtimes(g, x, model.rhs(x, t, mode)) + ca.jacobian(g, t)
+    return ca.Function("look_ahead", [x, t, p, mode, tau], [g + tau * rate],
+                       ["x", "t", "p", "mode", "tau"], ["g_ahead"]), labels

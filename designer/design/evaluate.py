@@ -18,7 +18,7 @@ import numpy as np
 
 from designer.criteria import history
 from designer.criteria.excursion import excursion_history
-from designer.design.nlp import expand_linked, surface_gap
+from designer.design.nlp import expand_linked, surface_gap, window_end_value
 from designer.model.metrics import DISTURBANCE_MOMENT, moment_magnitude, strapon_impulse, strapon_spring_energy
 from designer.simulation.metrics import disturbance_peaks, moment_rms
 from designer.simulation.trajectory import compiled_model, integrate
@@ -63,7 +63,10 @@ class Evaluator:
 
     The conditions of each scenario, in this order (``labels`` names each
     row as (scenario, condition, strap-on or None, unit)): the least
-    clearance over the design's criteria minus the margin [m]; with
+    clearance over the design's criteria minus the margin [m]; the
+    window's end condition, the least smooth clearance at the window's end
+    extrapolated one window ahead minus the margin [m]
+    (:func:`designer.design.nlp.window_end_value`); with
     ``[design.constraints]``, each separating strap-on's radial gap at the
     window's end minus ``final_radial_gap`` [m], its end rates' room below
     ``max_final_rate`` and the core moment's below ``max_core_moment``
@@ -113,6 +116,8 @@ class Evaluator:
             clearance_rows.append(len(rows))
             rows.append(worst - self.margin)
             labels.append((s, "clearance_margin", None, "m"))
+            rows.append(window_end_value(self.compiled, self.spec.criteria, traj) - self.margin)
+            labels.append((s, "window_end", None, "m"))
             cond, lab = self.constraint_conditions(traj, p)
             rows.extend(cond)
             labels.extend((s, *entry) for entry in lab)

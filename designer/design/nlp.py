@@ -21,7 +21,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from designer.criteria import build_smooth, excursion
+from designer.criteria import build_look_ahead, build_smooth, excursion
 from designer.criteria import zone as zone_criterion
 from designer.design import jacobian
 from designer.design.collocation import PhaseGrid, Scheme, transcribe_phase
@@ -94,6 +94,41 @@ def shared_point_functions(cm, design_rows: list[int], criteria) -> tuple:
         while len(_POINT_FUNCTIONS) > POINT_FUNCTIONS_KEPT:
             _POINT_FUNCTIONS.popitem(last=False)
     return _POINT_FUNCTIONS[key]
+
+
+_LOOK_AHEAD: OrderedDict = OrderedDict()
+
+
+WINDOW_END_SCREEN = 1.0
+"""m: the NLP carries a scenario's window-end condition only when its
+starting design's look-ahead comes within this of the margin. Far from it
+(8.4 m above on Example 1's thrust design) the condition changes no
+optimum but its rate term, the derivative of the whole right-hand side,
+slowed the quasi-Newton solve from 40 iterations to more than 60. The
+simulator's evaluations (the certificate, the local search) always carry
+it."""
+
+
+def window_end_value(cm, criteria, traj) -> float:
+    """The least look-ahead clearance of a simulated trajectory at its
+    window's end [m] (:func:`window_end_function`, one window ahead)."""
+    fn, _ = window_end_function(cm, criteria)
+    x, mode = traj.states([traj.end])
+    tau = traj.p[cm.model.index["problem.duration"]]
+    return float(np.asarray(fn(x[0], traj.end, traj.p, mode[0], tau)).min())
+
+
+def window_end_function(cm, criteria) -> tuple:
+    """The look-ahead of the smooth clearances at the window's end
+    (:func:`designer.criteria.build_look_ahead`) of a model structure and
+    its labels, built once per process: the NLP, the simulator's
+    evaluations and the certificate all keep it (docs/design.md)."""
+    key = (cm.key, tuple(criteria))
+    if key not in _LOOK_AHEAD:
+        _LOOK_AHEAD[key] = build_look_ahead(cm.model, criteria)
+        while len(_LOOK_AHEAD) > POINT_FUNCTIONS_KEPT:
+            _LOOK_AHEAD.popitem(last=False)
+    return _LOOK_AHEAD[key]
 
 
 STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "optimal",
@@ -451,8 +486,21 @@ class DesignNLP:
         # d(objective)/d(bound) = factor * sum(dual) in the NLP's scaled objective
         c = spec.constraints
         conditions = []
+        look_ahead, _ = window_end_function(cm, spec.criteria)
         for s_i, sg in enumerate(grids):
             reps = sg.reps
+            # the window's end: no separating strap-on closing on the core
+            # so fast that it would reach the margin within one more window
+            # (docs/conventions.md §3; the verification's completion test
+            # judges the design, this keeps the NLP away from designs it
+            # would refuse). Screened: only where the start comes within
+            # WINDOW_END_SCREEN of the margin
+            ahead = look_ahead(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode,
+                               sg.p[model.index["problem.duration"]])
+            con = ahead[[i for i, lab in enumerate(labels) if lab[1] in reps]] >= m_par
+            if window_end_value(cm, spec.criteria, sg.traj) - margin < WINDOW_END_SCREEN:
+                opti.subject_to(con)
+                conditions.append((s_i, "window_end", None, con, 1.0, False))
             if c.final_radial_gap is not None:
                 r = zone_fn(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode)[2]
                 gaps = surface_gap(model, sg.p, r)

@@ -24,7 +24,7 @@ by 0.01 of its unit) would change the objective by more than this fraction
 of it: the condition binds, whatever its slack (a back-off can lift a
 clearance above its margin while the margin still drives the design)."""
 
-_UNITS = {"clearance_margin": "m", "final_radial_gap": "m", "max_final_rate": "rad/s",
+_UNITS = {"clearance_margin": "m", "window_end": "m", "final_radial_gap": "m", "max_final_rate": "rad/s",
           "max_core_moment": "N m", "min_excursion_deg": "deg"}
 
 
@@ -67,12 +67,13 @@ def conditions_report(problem, scenarios: list[dict], values: dict, multipliers:
     spec = problem.design
     ev = Evaluator(problem, scenarios)
     conditions = ev.evaluate(values).conditions
-    bounds = {"clearance_margin": ev.margin, **spec.constraints.model_dump()}
+    bounds = {"clearance_margin": ev.margin, "window_end": ev.margin,
+              **spec.constraints.model_dump()}
     out = []
     for c, (s, name, j, _) in zip(conditions, ev.labels):
         bound = bounds[name]
         # the evaluator's rows are >= 0 when kept: metres, or relative to the bound
-        if name in ("clearance_margin", "final_radial_gap"):
+        if name in ("clearance_margin", "window_end", "final_radial_gap"):
             value = bound + c
         elif name == "min_excursion_deg":
             value = bound * (1 + c)
