@@ -11,7 +11,15 @@ generating C (:func:`native_function`). Where no compiler is available, or
 slower, same numbers; a compiler that fails says so once.
 
 Compilation longer than a second says on stderr what it compiles, that it
-happens once and where the cache is (``DESIGNER_PROGRESS=0`` silences it).
+happens once and where the cache is (``DESIGNER_PROGRESS=0`` silences it);
+a caller that knows it needs n builds (:func:`is_cached` counts them) passes
+``count=(k, n)`` and the message says "compiling k of n" and how long one
+build takes: the mean of this process's builds of that function, else the
+last one recorded in the cache folder.
+
+Processes share the cache: a library that several need at once is built by
+one, under the entry's lock, while the others wait (saying so after a
+second) and then load it (see :mod:`designer.native.cache`).
 
 Environment
 -----------
@@ -22,6 +30,8 @@ DESIGNER_PROGRESS : "0" for no stage messages.
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import hashlib
 import os
 import shutil
@@ -31,7 +41,7 @@ import tempfile
 import threading
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import casadi as ca
@@ -43,6 +53,9 @@ CFLAGS = ["-O2", "-fPIC", "-shared"]
 STAGE_AFTER = 1.0
 """s; a compilation still running after this long is announced on stderr."""
 _WARNED: list[bool] = []
+_BUILT: dict[str, list[float]] = {}
+"""This process's build times [s] by function name: the estimate of the next."""
+_PINNED: dict[str, ctypes.CDLL] = {}
 
 
 def cache_dir() -> Path:
@@ -53,25 +66,30 @@ def jit_enabled() -> bool:
     return os.environ.get("DESIGNER_JIT", "1") != "0" and shutil.which("gcc") is not None
 
 
-def warn_fallback(what: str, exc: BaseException) -> None:
+def warn_fallback(what: str, exc: BaseException, stacklevel: int = 3) -> None:
     """One warning per process: the compiler failed, the functions run in
-    CasADi's virtual machine (same numbers, slower)."""
+    CasADi's virtual machine (same numbers, slower). ``stacklevel`` is
+    :func:`warnings.warn`'s (3: the line that called this function's caller)."""
     if not _WARNED:
         _WARNED.append(True)
         detail = getattr(exc, "stderr", b"") or b""
         detail = detail.decode(errors="replace").strip().splitlines()[:1] if detail else [str(exc)]
         warnings.warn(f"designer: could not compile {what} ({' '.join(detail)}); running in "
                       "CasADi's virtual machine instead (same results, slower)",
-                      RuntimeWarning, stacklevel=3)
+                      RuntimeWarning, stacklevel=stacklevel)
 
 
 class _Stage:
     """Announces a compilation on stderr once it has taken longer than
-    :data:`STAGE_AFTER`, and its end."""
+    :data:`STAGE_AFTER`, and its end. With ``count`` (build k of n) it says
+    so, and ``each`` [s], how long one build takes, when known; ``waiting``
+    announces a wait for another process that builds it instead."""
 
-    def __init__(self, what: str):
-        self.what = what
+    def __init__(self, what: str, count: tuple[int, int] | None = None,
+                 each: float | None = None, waiting: bool = False):
+        self.what, self.count, self.each, self.waiting = what, count, each, waiting
         self.said = False
+        self.seconds = 0.0
         self.t0 = time.perf_counter()
         self._timer = None
         if os.environ.get("DESIGNER_PROGRESS", "1") != "0":
@@ -79,17 +97,86 @@ class _Stage:
             self._timer.daemon = True
             self._timer.start()
 
+    def message(self) -> str:
+        if self.waiting:
+            return f"designer: waiting for another process that builds {self.what} ..."
+        if self.count is None:
+            return f"designer: building {self.what} (once: kept in {cache_dir()}) ..."
+        k, n = self.count
+        about = "" if self.each is None else f" (about {_seconds(self.each)} s each)"
+        return f"designer: compiling {k} of {n}: {self.what}{about} ..."
+
     def _say(self) -> None:
         self.said = True
-        print(f"designer: building {self.what} (once: kept in {cache_dir()}) ...",
-              file=sys.stderr, flush=True)
+        print(self.message(), file=sys.stderr, flush=True)
 
-    def done(self) -> None:
+    def done(self) -> float:
+        """Stop; the seconds it took."""
         if self._timer is not None:
             self._timer.cancel()
-        if self.said:
-            print(f"designer: built {self.what} in {time.perf_counter() - self.t0:.1f} s",
-                  file=sys.stderr, flush=True)
+        self.seconds = time.perf_counter() - self.t0
+        if self.said and not self.waiting:
+            print(f"designer: built {self.what} in {self.seconds:.1f} s", file=sys.stderr, flush=True)
+        return self.seconds
+
+
+def _seconds(t: float) -> str:
+    return f"{t:.1f}" if t < 10 else f"{t:.0f}"
+
+
+def _estimate(name: str) -> float | None:
+    """How long a build of ``name`` takes [s]: the mean of this process's
+    builds of it, else the last one recorded in the cache folder, else None."""
+    done = _BUILT.get(name)
+    if done:
+        return sum(done) / len(done)
+    try:
+        return cache.build_time(name)
+    except OSError:
+        return None
+
+
+def _record(name: str, seconds: float) -> None:
+    _BUILT.setdefault(name, []).append(seconds)
+    try:
+        cache.note_build_time(name, seconds)
+    except OSError:
+        pass  # an estimate for a message: not worth failing a build
+
+
+def _building(name: str, what: str, count: tuple[int, int] | None) -> _Stage:
+    return _Stage(what, count, _estimate(name) if count is not None else None)
+
+
+@contextlib.contextmanager
+def _held(entry: str, what: str, shared: bool = False) -> Iterator[None]:
+    """The lock of ``entry``; waiting for it (another process builds it) is
+    announced like a compilation."""
+    with contextlib.ExitStack() as held:
+        try:
+            held.enter_context(cache.locked(entry, shared, wait=False))
+        except BlockingIOError:
+            stage = _Stage(what, waiting=True)
+            try:
+                held.enter_context(cache.locked(entry, shared))
+            finally:
+                stage.done()
+        yield
+
+
+@contextlib.contextmanager
+def _entry(entry: str, what: str, suffix: str = ".so") -> Iterator[Path | None]:
+    """The cache's file of ``entry``, or None: a miss, that the block builds
+    and installs. Held meanwhile: the entry's lock, shared for a hit (loading
+    it), exclusive for a miss — taken once the process that builds it, if
+    any, is done, and the cache looked up again: it may have installed it."""
+    with _held(entry, what, shared=True):
+        lib = cache.lookup(entry, suffix)
+        if lib is not None:
+            yield lib
+            return
+    with _held(entry, what):
+        yield cache.lookup(entry, suffix)
 
 
 def _gcc(name: str, source: str, flags: list[str], out_dir: str) -> Path:
@@ -101,26 +188,52 @@ def _gcc(name: str, source: str, flags: list[str], out_dir: str) -> Path:
     return out
 
 
-def shared_library(name: str, source: str, flags: list[str]) -> Path:
+def _pin(lib: Path) -> Path:
+    """``lib``, loaded into this process (while its lock is still held) so
+    that the caller's load finds it even if another process evicts the file."""
+    if str(lib) not in _PINNED:
+        _PINNED[str(lib)] = ctypes.CDLL(str(lib))
+    return lib
+
+
+def shared_library(name: str, source: str, flags: list[str],
+                   count: tuple[int, int] | None = None) -> Path:
     """The shared library of C ``source`` compiled with ``flags``, from the
-    cache (keyed by the hash of source and flags) or compiled into it.
+    cache (keyed by the hash of source and flags) or compiled into it;
+    ``count=(k, n)``: this is build k of the n this command needs (for the
+    stage message). The library is loaded into the process before it is
+    returned (the caller's ``dlopen`` of it returns that).
 
     Raises OSError or subprocess.CalledProcessError when it cannot be built.
     """
     entry = cache.stem(name, hashlib.sha256((source + " ".join(flags)).encode()).hexdigest())
-    lib = cache.lookup(entry)
-    if lib is None:
-        stage = _Stage(name)
-        try:
-            with tempfile.TemporaryDirectory() as tmp:
-                lib = cache.install(entry, _gcc(name, source, flags, tmp), name)
-        finally:
-            stage.done()
-    return lib
+    with _entry(entry, name) as lib:
+        if lib is None:
+            stage = _building(name, name, count)
+            try:
+                with tempfile.TemporaryDirectory() as tmp:
+                    lib = cache.install(entry, _gcc(name, source, flags, tmp), name)
+            finally:
+                stage.done()
+            _record(name, stage.seconds)
+        return _pin(lib)
 
 
-def native_function(name: str, key, build: Callable[[], ca.Function],
-                    what: str | None = None) -> tuple[ca.Function, Path | None]:
+def _function_entry(name: str, key) -> str:
+    return cache.stem(name, (key, cache.source_hash(), CFLAGS))
+
+
+def is_cached(name: str, key) -> bool:
+    """Whether :func:`native_function` ``(name, key, ...)`` would load its
+    library from the cache rather than build it (so a caller can count the
+    builds it needs before it starts them). False when nothing is compiled
+    (no compiler, ``DESIGNER_JIT=0``). Takes no lock: another process may
+    install or evict it meanwhile."""
+    return jit_enabled() and cache.present(_function_entry(name, key))
+
+
+def native_function(name: str, key, build: Callable[[], ca.Function], what: str | None = None,
+                    count: tuple[int, int] | None = None) -> tuple[ca.Function, Path | None]:
     """The compiled function ``name`` keyed by ``key``, and its library.
 
     On a cache hit the library is loaded (``casadi.external``) and ``build``
@@ -128,31 +241,46 @@ def native_function(name: str, key, build: Callable[[], ca.Function],
     problem's structure and the options it is built with; the package
     version and source hash are added here). On a miss ``build()`` makes
     the symbolic function (named ``name``), which is generated as C,
-    compiled and installed. Without a compiler, or when it fails (one
+    compiled and installed — by one process when several need it at once,
+    the others waiting for it. Without a compiler, or when it fails (one
     warning), returns ``(build(), None)``: CasADi's virtual machine.
+    ``count=(k, n)``: this is build k of the n this command needs (for the
+    stage message; :func:`is_cached` tells which are needed).
     """
     if not jit_enabled():
         return build(), None
-    entry = cache.stem(name, (key, cache.source_hash(), CFLAGS))
+    what = what or name
+    entry = _function_entry(name, key)
+    with contextlib.ExitStack() as held:
+        try:
+            lib = held.enter_context(_entry(entry, what))
+        except OSError as exc:
+            warn_fallback(what, exc)
+            return build(), None
+        if lib is not None:
+            return ca.external(name, str(lib)), lib
+        return _compiled(entry, name, build, what, count)
+
+
+def _compiled(entry: str, name: str, build: Callable[[], ca.Function], what: str,
+              count: tuple[int, int] | None) -> tuple[ca.Function, Path | None]:
+    """:func:`native_function` on a miss, the entry's lock held: build,
+    generate, compile, install and load it (or fall back, warning)."""
+    stage = _building(name, what, count)
     try:
-        lib = cache.lookup(entry)
-    except OSError as exc:
-        warn_fallback(what or name, exc)
-        return build(), None
-    if lib is not None:
-        return ca.external(name, str(lib)), lib
-    stage = _Stage(what or name)
-    f = build()
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            source = _c_source(f, name, tmp)
-            lib = cache.install(entry, _gcc(name, source, CFLAGS, tmp), what or name)
-        return ca.external(name, str(lib)), lib
-    except (OSError, subprocess.CalledProcessError, RuntimeError) as exc:
-        warn_fallback(what or name, exc)
-        return f, None
+        f = build()
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                source = _c_source(f, name, tmp)
+                lib = cache.install(entry, _gcc(name, source, CFLAGS, tmp), what)
+            loaded = ca.external(name, str(lib))
+        except (OSError, subprocess.CalledProcessError, RuntimeError) as exc:
+            warn_fallback(what, exc, stacklevel=4)  # the caller of native_function
+            return f, None
     finally:
         stage.done()
+    _record(name, stage.seconds)
+    return loaded, lib
 
 
 def _c_source(f: ca.Function, name: str, folder: str) -> str:
@@ -184,40 +312,54 @@ def serialized_functions(name: str, key, build: Callable[[], dict],
                          what: str | None = None) -> tuple[dict, bool]:
     """Symbolic functions keyed by ``key``, from the cache (deserialized:
     ``casadi.FileDeserializer``, no graph built) or built by ``build()`` and
-    serialized into it. Returns the functions by name and whether they
-    were loaded. ``key`` must determine them completely (the package
-    version and source hash are added here)."""
+    serialized into it (by one process when several need them at once).
+    Returns the functions by name and whether they were loaded. ``key``
+    must determine them completely (the package version and source hash
+    are added here)."""
+    what = what or name
     entry = cache.stem(name, (key, cache.source_hash()))
-    try:
-        path = cache.lookup(entry, ".casadi")
-    except OSError:
-        path = None  # an untrusted folder: build, and keep nothing
-    if path is not None:
+    with contextlib.ExitStack() as held:
         try:
-            d = ca.FileDeserializer(str(path))
-            names = d.unpack()
-            functions = d.unpack()
-            if len(names) == len(functions):
-                return dict(zip(names, functions)), True
-        except RuntimeError:
-            pass
-        cache.remove(entry)
-    stage = _Stage(what or name)
+            path = held.enter_context(_entry(entry, what, ".casadi"))
+        except OSError:
+            return _built(build, what), False  # an untrusted folder: build, and keep nothing
+        if path is not None:
+            functions = _deserialized(path)
+            if functions is not None:
+                return functions, True
+            cache.remove(entry)  # verified yet unreadable: the next process builds it again
+            return _built(build, what), False
+        functions = _built(build, what)
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                staged = Path(tmp, "functions.casadi")
+                s = ca.FileSerializer(str(staged))
+                s.pack(list(functions))
+                s.pack(list(functions.values()))
+                del s  # closes the file
+                cache.install(entry, staged, what, suffix=".casadi")
+        except (OSError, RuntimeError):
+            pass  # not kept: the next process builds them again
+        return functions, False
+
+
+def _built(build: Callable[[], dict], what: str) -> dict:
+    stage = _Stage(what)
     try:
-        functions = build()
+        return build()
     finally:
         stage.done()
+
+
+def _deserialized(path: Path) -> dict | None:
+    """The functions serialized in ``path`` by name, or None if unreadable."""
     try:
-        with tempfile.TemporaryDirectory() as tmp:
-            staged = Path(tmp, "functions.casadi")
-            s = ca.FileSerializer(str(staged))
-            s.pack(list(functions))
-            s.pack(list(functions.values()))
-            del s  # closes the file
-            cache.install(entry, staged, what or name, suffix=".casadi")
-    except (OSError, RuntimeError):
-        pass  # not kept: the next process builds them again
-    return functions, False
+        d = ca.FileDeserializer(str(path))
+        names = d.unpack()
+        functions = d.unpack()
+    except RuntimeError:
+        return None
+    return dict(zip(names, functions)) if len(names) == len(functions) else None
 
 
 class FastCall:

@@ -10,6 +10,7 @@ import shutil
 import stat
 import subprocess
 import sys
+import time
 
 import casadi as ca
 import numpy as np
@@ -203,3 +204,62 @@ def test_failing_compiler_warns_once_and_falls_back(folder, monkeypatch, tmp_pat
     assert lib is None and lib2 is None
     assert np.array_equal(np.array(f([3.0, 1.0])).ravel(), [9.0, 1.0])
     assert not list(folder.glob("*.so"))
+
+
+@needs_gcc
+def test_is_cached_says_whether_native_function_would_hit(folder, monkeypatch):
+    from designer.native.compile import is_cached
+
+    assert not is_cached("square", ("test", 1)) and not folder.exists()  # asking creates nothing
+    native_function("square", ("test", 1), _square([]))
+    assert is_cached("square", ("test", 1)) and not is_cached("square", ("test", 2))
+    monkeypatch.setenv("DESIGNER_JIT", "0")
+    assert not is_cached("square", ("test", 1)), "without compilation there is no hit"
+
+
+def test_stage_messages():
+    """Without a count the message is as before; with one it says which
+    build of how many, and how long one takes when that is known."""
+    from designer.native.compile import _Stage
+
+    def message(*args):
+        stage = _Stage("the model", *args)
+        stage.done()
+        return stage.message()
+
+    assert message().startswith("designer: building the model (once: kept in ")
+    assert message((2, 5), 12.4) == "designer: compiling 2 of 5: the model (about 12 s each) ..."
+    assert message((1, 5), 0.43) == "designer: compiling 1 of 5: the model (about 0.4 s each) ..."
+    assert message((1, 5)) == "designer: compiling 1 of 5: the model ..."
+
+
+@needs_gcc
+def test_count_estimates_from_this_process_then_the_cache(folder, monkeypatch, capfd):
+    """Build k of n says how long one build takes: nothing at the first
+    build ever, then the mean of this process's builds, and in a new process
+    the last build recorded in the cache folder."""
+    from designer.native import compile as native_compile
+
+    monkeypatch.setattr(native_compile, "STAGE_AFTER", 0.01)
+    monkeypatch.setattr(native_compile, "_BUILT", {})
+
+    def slow(builds):  # longer than STAGE_AFTER: announced
+        def build():
+            time.sleep(0.1)
+            return _square(builds)()
+        return build
+
+    native_function("square", ("count", 1), slow([]), count=(1, 2))
+    err = capfd.readouterr().err
+    assert "designer: compiling 1 of 2: square ...\n" in err and "designer: built square in" in err
+    (first,) = native_compile._BUILT["square"]
+    native_function("square", ("count", 2), slow([]), count=(2, 2))
+    assert f"designer: compiling 2 of 2: square (about {first:.1f} s each) ..." in capfd.readouterr().err
+    recorded = json.loads((folder / "build-times.json").read_text())["square"]
+    assert recorded == round(native_compile._BUILT["square"][-1], 3)
+    assert stat.S_IMODE((folder / "build-times.json").stat().st_mode) == 0o600
+    monkeypatch.setattr(native_compile, "_BUILT", {})  # a new process
+    native_function("square", ("count", 3), slow([]), count=(1, 1))
+    assert f"designer: compiling 1 of 1: square (about {recorded:.1f} s each) ..." \
+        in capfd.readouterr().err
+    assert cache.info()["entries"] == 3  # the record of build times is no entry
