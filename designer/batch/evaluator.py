@@ -64,7 +64,6 @@ from __future__ import annotations
 
 import fnmatch
 import math
-import warnings
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -76,7 +75,7 @@ from designer.criteria import passage as passage_criterion
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
 from designer.model.symmetry import Reduction, whole_ring
-from designer.native.compile import native_function
+from designer.native.compile import is_cached, native_function
 from designer.native.driver import NativeMap
 from designer.native.driver import _library as _native_driver
 from designer.simulation.trajectory import compiled_model, event_time, schedule, time_modes
@@ -244,9 +243,56 @@ class Segment:
 
 @dataclass
 class _Group:
-    key: tuple  # (impulsive, segments)
+    """Cases with the same number of segments, and each case's segments as
+    data: one compiled step serves them all, whatever their modes."""
+
     index: np.ndarray  # case indices
-    bounds: np.ndarray  # (n, len(segments) + 1) segment boundaries [s]
+    bounds: np.ndarray  # (n, S + 1) segment boundaries [s]
+    modes: np.ndarray  # (n, S, mode size) the mode flags of each segment
+    releases: np.ndarray  # (n, S, strap-ons) 1 where a strap-on is released at the segment's start
+    dynamic: np.ndarray  # (n, S) 1 where spring contact follows the state (δ > 0)
+    impulsive: np.ndarray  # (n,) 1 when a black box's jump is impulsive
+
+    def take(self, sl) -> "_Group":
+        return _Group(self.index[sl], self.bounds[sl], self.modes[sl], self.releases[sl],
+                      self.dynamic[sl], self.impulsive[sl])
+
+    def padded(self, size: int) -> "_Group":
+        """The group padded to ``size`` cases with copies of its last."""
+        extra = size - len(self.index)
+        if extra <= 0:
+            return self
+        def pad(a):  # noqa: E306
+            return np.concatenate([a, np.repeat(a[-1:], extra, axis=0)])
+        return _Group(pad(self.index), pad(self.bounds), pad(self.modes), pad(self.releases),
+                      pad(self.dynamic), pad(self.impulsive))
+
+
+def _pack(model, plans) -> list[_Group]:
+    """Groups of the per-case plans ``plans``, each ``(rows, (impulsive,
+    segments), bounds (rows, S + 1))``: the cases with as many segments go
+    together, each with its own modes, releases and boundaries."""
+    by_count: dict = {}
+    arrays: dict = {}  # id of a plan's segments -> their arrays (plans share them)
+    for rows, (impulsive, segments), bounds in plans:
+        rows = np.atleast_1d(rows)
+        bounds = bounds if bounds.ndim == 2 else np.tile(bounds, (len(rows), 1))
+        S = len(segments)
+        if id(segments) not in arrays:
+            modes = np.array([seg.mode for seg in segments], dtype=float).reshape(S, -1)
+            rel = np.zeros((S, model.n))
+            for i, seg in enumerate(segments):
+                for j in seg.release:
+                    rel[i, j - 1] = 1.0
+            arrays[id(segments)] = (modes, rel, np.array([1.0 if seg.dynamic else 0.0
+                                                          for seg in segments]))
+        modes, rel, dyn = arrays[id(segments)]
+        k = len(rows)
+        by_count.setdefault(S, []).append((rows, bounds, np.broadcast_to(modes, (k, *modes.shape)),
+                                           np.broadcast_to(rel, (k, *rel.shape)),
+                                           np.broadcast_to(dyn, (k, S)), np.full(k, float(impulsive))))
+    return [_Group(*[np.ascontiguousarray(np.concatenate([item[f] for item in items]))
+                     for f in range(6)]) for _, items in sorted(by_count.items())]
 
 # --------------------------------------------------------------------------
 
@@ -323,6 +369,8 @@ class BatchEvaluator:
         self._refine = 1
         self._samples = MIN_SAMPLES
         self._calls: dict = {}
+        self._build_count: dict = {}  # function key -> its number among the planned builds
+        self._builds_planned = 0
         self.reduction: Reduction | None = None
         self.passes = 0
 
@@ -449,6 +497,7 @@ class BatchEvaluator:
         has_springs = bool(self.model.springs)
         self._refine = refine
         self._samples = samples_per_step(h)
+        self._plan_builds()
         if not has_springs:
             self.passes = 1
             return self._run_groups(base, P, h, progress)[0]
@@ -476,7 +525,7 @@ class BatchEvaluator:
             previous = [e for e, d in zip(events, done) if not d]
             if not len(active):
                 break
-            groups = self._event_groups(P[active], previous)
+            groups = self._event_groups(P[active], previous, active)
         if progress is not None:
             progress(n)
         return out
@@ -487,8 +536,9 @@ class BatchEvaluator:
         samples = {}
         for g in groups:
             for start in range(0, len(g.index), self.chunk):
-                idx = g.index[start:start + self.chunk]
-                out = self._run_padded(g.key, P[idx], g.bounds[start:start + self.chunk], h)
+                part = g.take(slice(start, start + self.chunk))
+                idx = part.index
+                out = self._run_padded(part, P[idx], h)
                 parts[start, id(g)] = (idx, self._reduce(*out[:4]))
                 if keep_deflection:
                     samples[start, id(g)] = (idx, out[0], out[4], out[2])
@@ -530,20 +580,24 @@ class BatchEvaluator:
         else:
             uniq, inverse = np.unique(P[:, cols], axis=0, return_inverse=True)
             inverse = np.asarray(inverse).reshape(-1)
-        by_key: dict = {}
+        plans = []
         if len(uniq) > 1 and self.model.mechanism != "black_box":
             # every case its own schedule (dispersed delays): one plan per
             # order of the event times, the boundaries of each case by numpy
-            for key, rows, bounds in self._ordered_plans(P):
-                by_key.setdefault(key, []).append((rows, bounds))
+            plans = [(rows, key, bounds) for key, rows, bounds in self._ordered_plans(P)]
             uniq = uniq[:0]
         for u in range(len(uniq)):
             rows = np.nonzero(inverse == u)[0]
             key, bounds, _ = self._time_plan(P[rows[0]])
-            by_key.setdefault(key, []).append((rows, bounds))
-        return [_Group(key, np.concatenate([r for r, _ in items]),
-                       np.vstack([b if b.ndim == 2 else np.tile(b, (len(r), 1)) for r, b in items]))
-                for key, items in by_key.items()]
+            plans.append((rows, key, bounds))
+        # each case's time plan, for the located passes (_event_groups)
+        self._plan_of = np.empty(len(P), dtype=int)
+        self._grid_of: list = [None] * len(P)
+        for number, (rows, key, bounds) in enumerate(plans):
+            self._plan_of[rows] = number
+            for r, b in zip(rows, np.broadcast_to(bounds, (len(rows), bounds.shape[-1]))):
+                self._grid_of[r] = b
+        return _pack(self.model, plans)
 
     def _ordered_plans(self, P):
         """(key, rows, boundaries (rows, segments + 1)) of the cases ``P``,
@@ -595,15 +649,12 @@ class BatchEvaluator:
 
     def _dynamic_groups(self, groups) -> list[_Group]:
         """Spring contact from the state in every segment after a release."""
-        out = []
+        L = self.model.modes
+        released = [L.released(j) for j in self.model.separating]
         for g in groups:
-            impulsive, segs = g.key
-            L = self.model.modes
-            segs = tuple(Segment(s.mode, s.release,
-                                 any(s.mode[L.released(j)] for j in self.model.separating))
-                         for s in segs)
-            out.append(_Group((impulsive, segs), g.index, g.bounds))
-        return out
+            g.dynamic = np.ascontiguousarray(
+                (g.modes[:, :, released] > 0.5).any(axis=2).astype(float))
+        return groups
 
     def _spring_rows(self):
         """(strap-on, spring) of each deflection row."""
@@ -611,42 +662,74 @@ class BatchEvaluator:
 
     def _locate_contacts(self, samples, n) -> list:
         """Per case: sorted contact changes ``(time, j, k, on)`` found on the
-        deflection samples (linear interpolation of δ between samples of the
-        released part of the window)."""
+        deflection samples (between two samples of the released part of the
+        window whose δ changes sign: the root of the parabola through them
+        and a neighbour, :func:`_roots`), every case and spring at once."""
         rows = self._spring_rows()
-        events = [None] * n
+        events: list = [None] * n
         for idx, t, D, seg in samples:
-            for c, case in enumerate(idx):
-                found = []
-                for r, (j, k) in enumerate(rows):
-                    d = D[c, :, r]
-                    tt = t[c]
-                    ok = ~np.isnan(d)
-                    d, tt = d[ok], tt[ok]
-                    on = d > 0
-                    flips = np.nonzero(on[1:] != on[:-1])[0]
-                    for i in flips:
-                        if tt[i + 1] <= tt[i]:
-                            continue  # a release jump, not a crossing
-                        found.append((_root(tt, d, i), j, k, bool(on[i + 1])))
-                events[case] = sorted(found)
+            if np.isnan(D).any():  # NaN samples: bridged case by case
+                for c, case in enumerate(idx):
+                    events[case] = self._contacts_of(t[c], D[c], rows)
+                continue
+            on = D > 0
+            forward = (t[:, 1:] > t[:, :-1])[:, :, None]  # not a release jump
+            c, i, r = np.nonzero((on[:, 1:] != on[:, :-1]) & forward)
+            tt = _roots(t[c], D[c, :, r], i)
+            after = on[c, i + 1, r]
+            found: list = [[] for _ in idx]
+            for cc, time_, rr, state in zip(c.tolist(), tt.tolist(), r.tolist(), after.tolist()):
+                found[cc].append((time_, *rows[rr], bool(state)))
+            for cc, case in enumerate(idx):
+                events[case] = sorted(found[cc])
         return events
 
-    def _event_groups(self, P, events) -> list[_Group]:
-        """Plans whose segments end at the contact changes found."""
+    @staticmethod
+    def _contacts_of(t, D, rows) -> list:
+        """:meth:`_locate_contacts` of one case whose samples hold NaN."""
+        found = []
+        for r, (j, k) in enumerate(rows):
+            ok = ~np.isnan(D[:, r])
+            d, tt = D[ok, r], t[ok]
+            on = d > 0
+            for i in np.nonzero((on[1:] != on[:-1]) & (tt[1:] > tt[:-1]))[0]:
+                found.append((float(_roots(tt[None, :], d[None, :], np.array([i]))[0]), j, k,
+                              bool(on[i + 1])))
+        return sorted(found)
+
+    def _event_groups(self, P, events, cases) -> list[_Group]:
+        """Plans whose segments end at the contact changes found; ``P`` are
+        the cases ``cases`` of the batch (their time plans are known)."""
         m = self.model
         L = m.modes
         symmetric = self.reduction.symmetric
-        by_key: dict = {}
+        plans = []
         cache: dict = {}
+        planned: dict = {}  # signature -> (impulsive, segments)
         cols = self._schedule_columns()
         for i in range(len(P)):
+            grid = self._grid_of[cases[i]]
+            ev = events[i]
+            times = sorted(set([*grid.tolist(), *[e[0] for e in ev]]))
+            # the segments depend on the order of the events among the time
+            # events only: where each segment's start and middle fall, how
+            # many contact changes precede it, and which they are
+            ta = np.array(times)
+            starts = ta[:-1]
+            grid_a = np.asarray(grid)
+            near = np.clip(np.searchsorted(grid_a, starts - _MERGE), 0, len(grid_a) - 1)
+            signature = (int(self._plan_of[cases[i]]), tuple(np.searchsorted(grid_a, 0.5 * (starts + ta[1:])).tolist()),
+                         tuple(np.where(np.abs(grid_a[near] - starts) <= _MERGE, near, -1).tolist()),
+                         tuple(np.searchsorted(np.array([e[0] for e in ev]), starts + _MERGE,
+                                               side="right").tolist()),
+                         tuple(e[1:] for e in ev))
+            if signature in planned:
+                plans.append((np.array([i]), planned[signature], ta[None, :]))
+                continue
             ck = tuple(P[i, cols])
             if ck not in cache:
                 cache[ck] = self._time_plan(P[i])
-            (impulsive, segs), grid, sched = cache[ck]
-            ev = events[i]
-            times = sorted(set([*grid, *[e[0] for e in ev]]))
+            (impulsive, _), _, sched = cache[ck]
             segments = []
             contact = {}
             released: set = set()
@@ -669,10 +752,9 @@ class BatchEvaluator:
                         on = jj in released and contact.get(src, False)
                         flags[L.contact(jj, k)] = 1.0 if on else 0.0
                 segments.append(Segment(tuple(flags), rel))
-            key = (impulsive, tuple(segments))
-            by_key.setdefault(key, []).append((i, np.array(times)))
-        return [_Group(key, np.array([i for i, _ in items]), np.vstack([b for _, b in items]))
-                for key, items in by_key.items()]
+            planned[signature] = (impulsive, tuple(segments))
+            plans.append((np.array([i]), planned[signature], ta[None, :]))
+        return _pack(m, plans)
 
     # ------------------------------------------------------------------
     # symbolic pieces (built from the model's functions)
@@ -710,30 +792,32 @@ class BatchEvaluator:
     def _project(self, xf):
         return xf[0:self.n_state]
 
-    def _mode(self, xe, t, p, seg: Segment):
-        mode = ca.DM(list(seg.mode))
-        if not seg.dynamic:
-            return mode
+    def _mode(self, xe, t, p, mode, dynamic):
+        """The mode flags of a case: its segment's ``mode`` (data), where
+        ``dynamic`` is 1 with each released strap-on's spring contact from
+        its deflection (δ > 0) instead."""
         m = self.model
+        if not m.springs:
+            return mode
         L = m.modes
         delta = m.functions["deflection"](xe, t, p, mode)
         mode = ca.SX(mode)
         ns = len(m.springs)
         for j in m.separating:
-            if not seg.mode[L.released(j)]:
-                continue
+            follows = dynamic * mode[L.released(j)] > 0.5
             for k in range(ns):
-                mode[L.contact(j, k)] = ca.if_else(delta[(j - 1) * ns + k] > 0, 1.0, 0.0)
+                on = ca.if_else(delta[(j - 1) * ns + k] > 0, 1.0, 0.0)
+                mode[L.contact(j, k)] = ca.if_else(follows, on, mode[L.contact(j, k)])
         return mode
 
-    def _f(self, x, t, p, seg):
+    def _f(self, x, t, p, mode, dynamic):
         xe = self._embed(x)
-        return self._project(self.model.functions["rhs"](xe, t, p, self._mode(xe, t, p, seg)))
+        return self._project(self.model.functions["rhs"](xe, t, p, self._mode(xe, t, p, mode, dynamic)))
 
-    def _observe(self, x, t, p, seg):
+    def _observe(self, x, t, p, mode, dynamic):
         """Clearance rows (criterion-major, then strap-on) and deflection rows."""
         xe = self._embed(x)
-        mode = self._mode(xe, t, p, seg)
+        mode = self._mode(xe, t, p, mode, dynamic)
         rows = []
         for name in self.channels:
             if name == MOMENT:
@@ -754,13 +838,30 @@ class BatchEvaluator:
             d = [delta[(j - 1) * ns + k] for j, k in self._spring_rows()]
         return ca.vertcat(*rows), (ca.vertcat(*d) if d else ca.SX.zeros(0, 1))
 
-    def _key(self, kind: str, seg: Segment, impulsive: bool) -> tuple:
-        return (kind, self.reduction.symmetric,
-                seg if kind != "jump" else (seg.release, seg.mode, impulsive),
-                self._samples if kind == "step" else 0)
+    def _plan_builds(self) -> None:
+        """Count the compiled functions this evaluation needs that the cache
+        lacks, so that each build says "compiling k of n" (n counts every
+        build this evaluator has planned so far: a step choice adds one
+        step per rung of its ladder)."""
+        for kind in ("jump", "rhs", "observe", "step"):
+            key = self._key(kind)
+            if key in self._build_count or ("native",) + key in self._calls:
+                continue
+            if not is_cached(f"batch_{kind}", (self.compiled.key, tuple(self.channels), key)):
+                self._builds_planned += 1
+                self._build_count[key] = self._builds_planned
 
-    def _function(self, kind: str, seg: Segment, impulsive: bool = True):
-        key = self._key(kind, seg, impulsive)
+    def _key(self, kind: str) -> tuple:
+        return (kind, self.reduction.symmetric, self._samples if kind == "step" else 0)
+
+    def _function(self, kind: str):
+        """The single-case function ``kind`` (``rhs``, ``observe``,
+        ``jump``, ``step``) of this evaluator's structure and channels. A
+        case's mode flags (and whether its spring contact follows its
+        state) are inputs, as are, for ``jump``, the strap-ons it releases
+        and whether a black box's jump is impulsive: one function serves
+        every segment of every case (docs/architecture.md)."""
+        key = self._key(kind)
         seg_samples = self._samples
         if key in self._symbolic:
             return self._symbolic[key]
@@ -769,57 +870,67 @@ class BatchEvaluator:
         x = ca.SX.sym("x", nr)
         t = ca.SX.sym("t")
         p_in = ca.SX.sym("p", len(m.paths))
+        mode = ca.SX.sym("mode", m.modes.size)
+        dynamic = ca.SX.sym("dynamic")
         p = self._folded(p_in)
         if kind == "rhs":
-            f = ca.Function("batch_rhs", [x, t, p_in], [self._f(x, t, p, seg)], {"cse": True})
+            f = ca.Function("batch_rhs", [x, t, p_in, mode, dynamic],
+                            [self._f(x, t, p, mode, dynamic)], {"cse": True})
         elif kind == "observe":
-            c, d = self._observe(x, t, p, seg)
-            f = ca.Function("batch_observe", [x, t, p_in], [c, d], {"cse": True})
+            c, d = self._observe(x, t, p, mode, dynamic)
+            f = ca.Function("batch_observe", [x, t, p_in, mode, dynamic], [c, d], {"cse": True})
         elif kind == "jump":
+            release = ca.SX.sym("release", m.n)
+            impulsive = ca.SX.sym("impulsive")
             xf = self._embed(x)
-            mode = ca.DM(list(seg.mode))
-            for j in seg.release:
-                # a symmetric ring: releasing strap-on 1 releases its images too
-                js = (1,) if self.reduction.symmetric else (j,)
-                for jj in js:
-                    xf = m.functions[f"release_{jj}"](xf, t, p, mode, float(impulsive))
-            f = ca.Function("batch_jump", [x, t, p_in], [self._project(xf)], {"cse": True})
+            for j in m.separating:
+                # a symmetric ring releases every strap-on at once: strap-on
+                # 1's release is its images' too. A release is idempotent
+                # (the strap-on starts from its rigid motion with the core)
+                flag = ca.mmax(release) if self.reduction.symmetric else release[j - 1]
+                if self.reduction.symmetric and j != 1:
+                    continue
+                xf = ca.if_else(flag > 0.5, m.functions[f"release_{j}"](xf, t, p, mode, impulsive), xf)
+            f = ca.Function("batch_jump", [x, t, p_in, mode, release, impulsive],
+                            [self._project(xf)], {"cse": True})
         else:  # step
             f0 = ca.SX.sym("f0", nr)
             h = ca.SX.sym("h")
             k1 = f0
-            k2 = self._f(x + h / 2 * k1, t + h / 2, p, seg)
-            k3 = self._f(x + h / 2 * k2, t + h / 2, p, seg)
-            k4 = self._f(x + h * k3, t + h, p, seg)
+            k2 = self._f(x + h / 2 * k1, t + h / 2, p, mode, dynamic)
+            k3 = self._f(x + h / 2 * k2, t + h / 2, p, mode, dynamic)
+            k4 = self._f(x + h * k3, t + h, p, mode, dynamic)
             x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            f1 = self._f(x1, t + h, p, seg)
+            f1 = self._f(x1, t + h, p, mode, dynamic)
             cs, ds = [], []
             for i in range(seg_samples):
                 s = i / seg_samples
                 xs = x if i == 0 else _hermite(x, f0, x1, f1, h, s)
-                c, d = self._observe(xs, t + s * h, p, seg)
+                c, d = self._observe(xs, t + s * h, p, mode, dynamic)
                 cs.append(c)
                 ds.append(d)
-            f = ca.Function("batch_step", [x, f0, t, h, p_in],
+            f = ca.Function("batch_step", [x, f0, t, h, p_in, mode, dynamic],
                             [x1, f1, ca.horzcat(*cs), ca.horzcat(*ds)], {"cse": True})
         self._symbolic[key] = f
         return f
 
-    def _call(self, kind: str, seg: Segment, n: int, impulsive: bool = True):
-        """The function ``kind`` of segment ``seg`` over ``n`` cases: the
-        compiled single-case function looped over the cases in C on
-        ``threads`` cores (:class:`designer.native.driver.NativeMap`), or CasADi's
-        map of it without a compiler."""
-        key = self._key(kind, seg, impulsive) + (n,)
+    def _call(self, kind: str, n: int):
+        """The function ``kind`` over ``n`` cases: the compiled single-case
+        function looped over the cases in C on ``threads`` cores
+        (:class:`designer.native.driver.NativeMap`), or CasADi's map of it
+        without a compiler."""
+        key = self._key(kind) + (n,)
         if key not in self._calls:
             base = ("native",) + key[:-1]
             if base not in self._calls:
                 # keyed on the model's structure, the observed channels and
                 # the piece: a cache hit builds no graph
+                k = self._build_count.get(key[:-1])
                 self._calls[base] = native_function(
                     f"batch_{kind}", (self.compiled.key, tuple(self.channels), key[:-1]),
-                    lambda: self._function(kind, seg, impulsive),
-                    what=f"the batch {kind} of {self.model.n} strap-ons for one segment")
+                    lambda: self._function(kind),
+                    what=f"the batch {kind} of {self.model.n} strap-ons",
+                    count=None if k is None else (k, self._builds_planned))
             f, library = self._calls[base]
             if library is not None and _native_driver() is not None:
                 self._calls[key] = NativeMap(f, library, n, self.threads, self._pool())
@@ -839,20 +950,19 @@ class BatchEvaluator:
     # ------------------------------------------------------------------
     # numbers
 
-    def _run_padded(self, key, P, bounds, h):
+    def _run_padded(self, group: _Group, P, h):
         """:meth:`_run_chunk` on a chunk padded (with copies of its last case)
         to one of a few sizes, so that few mapped functions are ever made."""
         n = len(P)
         size = next((s for s in _SIZES if s >= n and s <= self.chunk), self.chunk)
         size = max(size, n)
         if size > n:
-            pad = np.repeat(P[-1:], size - n, axis=0)
-            P = np.vstack([P, pad])
-            bounds = np.vstack([bounds, np.repeat(bounds[-1:], size - n, axis=0)])
-        t, C, seg, _, D = self._run_chunk(key, P, bounds, h)
+            P = np.vstack([P, np.repeat(P[-1:], size - n, axis=0)])
+            group = group.padded(size)
+        t, C, seg, _, D = self._run_chunk(group, P, h)
         return t[:n], C[:n], seg, None, D[:n]
 
-    def _run_chunk(self, key, P, bounds, h):
+    def _run_chunk(self, group: _Group, P, h):
         """Integrate one chunk of cases of one plan; sample times (n, K),
         clearance samples (n, K, R), segment of each sample (K,),
         deflection samples (n, K, D).
@@ -860,26 +970,29 @@ class BatchEvaluator:
         States and derivatives pass from one step to the next through
         two pairs of buffers bound to the compiled step (no copies); the
         samples are written in place into one array per segment."""
-        impulsive, segments = key
         n = len(P)
         M = self._samples
+        bounds = group.bounds
+        impulsive = np.ascontiguousarray(group.impulsive)
         Pf = np.ascontiguousarray(P.ravel())
         X = np.ascontiguousarray(np.tile(self._project(self.model.initial_state()), n))
         X2 = np.empty_like(X)
         F, F2 = np.empty_like(X), np.empty_like(X)
         times, cs, ds, seg_of = [], [], [], []
         R = D_rows = None
-        for s, seg in enumerate(segments):
+        step, observe = self._call("step", n), self._call("observe", n)
+        for s in range(bounds.shape[1] - 1):
             t0 = np.ascontiguousarray(bounds[:, s])
             length = bounds[:, s + 1] - t0
-            if seg.release:
-                self._call("jump", seg, n, impulsive)([X, t0, Pf], [X2])
+            mode = np.ascontiguousarray(group.modes[:, s].ravel())
+            dynamic = np.ascontiguousarray(group.dynamic[:, s])
+            if group.releases[:, s].any():
+                release = np.ascontiguousarray(group.releases[:, s].ravel())
+                self._call("jump", n)([X, t0, Pf, mode, release, impulsive], [X2])
                 X, X2 = X2, X
             steps = np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine
             hs = length / steps
-            self._call("rhs", seg, n)([X, t0, Pf], [F])
-            step = self._call("step", seg, n)
-            observe = self._call("observe", seg, n)
+            self._call("rhs", n)([X, t0, Pf, mode, dynamic], [F])
             if R is None:
                 R, D_rows = observe.nnz_out(0) // n, observe.nnz_out(1) // n
             K = int(steps.max())
@@ -890,12 +1003,12 @@ class BatchEvaluator:
             for k in range(K):
                 H[k] = np.where(k < steps, hs, 0.0)
                 T[k] = t0 + np.minimum(k, steps) * hs
-                step([X, F, T[k], H[k], Pf], [X2, F2, C[k], D[k]])
+                step([X, F, T[k], H[k], Pf, mode, dynamic], [X2, F2, C[k], D[k]])
                 X, X2 = X2, X
                 F, F2 = F2, F
             Ce = np.empty((n, 1, R))
             De = np.empty((n, 1, D_rows))
-            observe([X, np.ascontiguousarray(t0 + length), Pf], [Ce, De])
+            observe([X, np.ascontiguousarray(t0 + length), Pf, mode, dynamic], [Ce, De])
             frac = np.arange(M) / M
             times.append((T.T[:, :, None] + H.T[:, :, None] * frac).reshape(n, K * M))
             times.append((t0 + length)[:, None])
@@ -1068,25 +1181,51 @@ def _scatter(parts, n, ev) -> BatchResult:
             d.pop(PASSAGE)
     return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment, passed)
 
-def _root(t, d, i) -> float:
-    """Zero of the samples ``d(t)`` between ``t[i]`` and ``t[i+1]``: of the
-    parabola through them and a third neighbour when one is at a distinct
-    time, else of the chord."""
-    chord = float(t[i] + (t[i + 1] - t[i]) * d[i] / (d[i] - d[i + 1]))
-    for j in (i - 1, i + 2):
-        if 0 <= j < len(t) and j != i and j != i + 1:
-            idx = sorted({i, i + 1, j})
-            ts, ds = t[idx], d[idx]
-            if np.all(np.diff(ts) > 0):
-                with warnings.catch_warnings():  # three points a few ns apart: poorly conditioned, still a root
-                    warnings.simplefilter("ignore", np.exceptions.RankWarning)
-                    c2, c1, c0 = np.polyfit(ts - t[i], ds, 2)
-                roots = np.roots([c2, c1, c0]) if abs(c2) > 0 else np.array([-c0 / c1])
-                roots = roots[np.isreal(roots)].real + t[i]
-                roots = roots[(roots >= t[i]) & (roots <= t[i + 1])]
-                if len(roots):
-                    return float(roots[np.argmin(np.abs(roots - chord))])
-    return chord
+def _roots(t, d, i) -> np.ndarray:
+    """Zeros of the samples ``d(t)`` between ``t[m, i[m]]`` and
+    ``t[m, i[m] + 1]`` for every row m of ``t`` and ``d`` (m, K): of the
+    parabola through them and the sample before (else the one after) when
+    it is at a distinct time and the parabola has a zero in the interval,
+    else of the chord."""
+    m = np.arange(len(i))
+    t0, t1, d0, d1 = t[m, i], t[m, i + 1], d[m, i], d[m, i + 1]
+    chord = t0 + (t1 - t0) * d0 / (d0 - d1)
+    out = chord.copy()
+    pending = np.ones(len(i), dtype=bool)
+    K = t.shape[1]
+    for third in (i - 1, i + 2):
+        ok = pending & (third >= 0) & (third < K)
+        j = np.clip(third, 0, K - 1)
+        tj, dj = t[m, j], d[m, j]
+        before = third < i
+        # the three points in time order, relative to t0
+        xa = np.where(before, tj, t0) - t0
+        xb = np.where(before, t0, t1) - t0
+        xc = np.where(before, t1, tj) - t0
+        da = np.where(before, dj, d0)
+        db = np.where(before, d0, d1)
+        dc = np.where(before, d1, dj)
+        ok &= (xb > xa) & (xc > xb)
+        with np.errstate(all="ignore"):
+            s1 = (db - da) / (xb - xa)
+            c2 = ((dc - da) / (xc - xa) - s1) / (xc - xb)
+            c1 = s1 - c2 * (xa + xb)
+            c0 = da - c1 * xa - c2 * xa**2
+            disc = c1**2 - 4 * c2 * c0
+            q = -0.5 * (c1 + np.copysign(np.sqrt(np.maximum(disc, 0.0)), c1))
+            r1 = np.where(c2 != 0, q / c2, -c0 / c1)
+            r2 = np.where(c2 != 0, c0 / q, np.nan)
+        real = (c2 == 0) | (disc >= 0)
+        best = np.full(len(i), np.nan)
+        for r in (r1, r2):
+            tr = r + t0
+            inside = real & np.isfinite(tr) & (tr >= t0) & (tr <= t1)
+            closer = inside & (np.isnan(best) | (np.abs(tr - chord) < np.abs(best - chord)))
+            best = np.where(closer, tr, best)
+        hit = ok & np.isfinite(best)
+        out = np.where(hit, best, out)
+        pending &= ~hit
+    return out
 
 def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done: np.ndarray,
            n: int) -> BatchResult:

@@ -1,0 +1,92 @@
+"""Modes as data in the batch evaluator (issue 25, docs/architecture.md):
+one compiled step, observe, jump and right-hand side per model structure
+and set of observed channels, whatever the cases' release orders and
+spring contact events, and each case's result its own.
+
+A three-strap-on ring (Configuration A's core and strap-ons, the springs of
+config-a-springs) released by two springs per strap-on, with per-strap-on
+release delays and spring forces dispersed: the cases pass their releases
+in every one of the 3! orders, each with its own contact sequence. Before, the evaluator compiled one
+step per segment's mode (131 libraries for 200 such cases of the
+two-strap-on spring problem).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import designer
+from designer.batch.evaluator import BatchEvaluator
+from tests.conftest import variant
+
+N = 3
+STEP = 0.0125  # s, the step the evaluator chooses for config-a-springs
+
+
+def _ring():
+    return variant("config-a-springs", {"strapons.count": N, "problem.duration": 1.0,
+                                        "clearance.criteria": ["zone"]})
+
+
+def _cases(k: int, seed: int) -> dict:
+    rng = np.random.default_rng(seed)
+    values = {f"strapons.release_delay.{j}": rng.uniform(0.0, 0.03, k) for j in range(N)}
+    values.update({f"strapons.spring_force_factor.{j}": rng.uniform(0.9, 1.1, k) for j in range(N)})
+    return values
+
+
+def _orders(values: dict, k: int) -> int:
+    delays = np.column_stack([values[f"strapons.release_delay.{j}"] for j in range(N)])
+    return len({tuple(np.argsort(delays[i])) for i in range(k)})
+
+
+def test_compiled_functions_do_not_grow_with_event_orders():
+    problem = _ring()
+    k = 24
+    values = _cases(k, 1)
+    assert _orders(values, k) == 6  # every release order in the batch: the test means something
+    ev = BatchEvaluator(problem, step=STEP, core_moment=True)
+    ev.evaluate(values)
+    built = sorted(key[1] for key in ev._calls if key[0] == "native")
+    # rhs, observe, jump and one step (one number of samples per step)
+    assert built == ["jump", "observe", "rhs", "step"]
+    assert ev.passes >= 2  # the contact events were located: several plans per case
+
+
+def test_each_case_is_its_own_whatever_the_batch():
+    """A case's result does not depend on the other cases of its batch:
+    evaluated among 12 cases of other release orders and alone, its
+    minima and their times agree to rounding (1e-12 m, 1e-12 s), so the
+    modes that other cases pass through never leak into it."""
+    problem = _ring()
+    k = 12
+    values = _cases(k, 2)
+    together = BatchEvaluator(problem, step=STEP, core_moment=True).evaluate(values)
+    for i in (0, 5, 11):
+        alone = BatchEvaluator(problem, step=STEP, core_moment=True).evaluate(
+            {p: v[i:i + 1] for p, v in values.items()})
+        np.testing.assert_allclose(alone.min_clearance["zone"][0], together.min_clearance["zone"][i],
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(alone.min_time["zone"][0], together.min_time["zone"][i],
+                                   rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_asynchronous_springs_agree_with_the_simulator():
+    """Cases of different release orders against the single-case simulator
+    (DOP853 with located events): the minimum zone clearance of each
+    strap-on to 1e-4 m, the batch's agreement bound (tests/integration/test_batch.py).
+    Slow from an empty cache (the three-strap-on simulator is compiled for
+    it alone, 40 s); in CI, test_batch.py's asynchronous thruster and
+    spring cases against the simulator and the case-by-case test above
+    cover it."""
+    problem = _ring()
+    k = 4
+    values = _cases(k, 3)
+    res = BatchEvaluator(problem, step=STEP, core_moment=True).evaluate(values)
+    for i in range(k):
+        s = designer.simulate(problem, estimate_error=False, check_completion=False,
+                              values={p: float(v[i]) for p, v in values.items()}).summary
+        ref = np.array([e["min_clearance"]["zone"] for e in s["strapons"] if e["separating"]])
+        assert np.abs(res.min_clearance["zone"][i] - ref).max() <= 1e-4
