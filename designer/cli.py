@@ -121,9 +121,14 @@ def _parser() -> argparse.ArgumentParser:
     sol.add_argument("--no-progress", action="store_true", help="no stage messages on stderr")
     sol.add_argument("--multistart", type=_count(0, 64), default=None, metavar="N",
                      help="also N seeded Latin-hypercube starts in the bounds (overrides [design] multistart)")
-    sol.add_argument("--workers", type=_count(1, 64), default=1, metavar="K",
-                     help="processes for the multistart's solves, or with [design.reliability] Dask "
-                          "workers of its Monte Carlo runs (the result does not depend on K)")
+    where = sol.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count(1, 64), default=1, metavar="K",
+                       help="the multistart's starts on a local Dask cluster of K single-threaded "
+                            "workers (default 1: in this process), or with [design.reliability] "
+                            "its Monte Carlo runs (K > 1); the result does not depend on K")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="the same on a running Dask cluster: its scheduler's address "
+                            "(e.g. tcp://host:8786; docs/cluster.md)")
 
     env = sub.add_parser("envelope", help="specification envelope (no-collision domain, "
                                           "verified tolerance box and ellipse)")
@@ -134,7 +139,15 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--json", action="store_true", help="print envelope.json to standard output")
     env.add_argument("--no-figures", action="store_true", help="skip the figures")
     env.add_argument("--threads", type=_count(1, 1024), default=2,
-                     help="cores of the batch evaluator (default 2)")
+                     help="cores of the batch evaluator in this process (default 2; the whole "
+                          "sweep without Dask)")
+    where = env.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count(1, 1024), default=None, metavar="K",
+                       help="run the sweep on a local Dask cluster of K single-threaded workers "
+                            "(the result does not depend on K)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run the sweep on a running Dask cluster: its scheduler's address "
+                            "(e.g. tcp://host:8786; docs/cluster.md)")
     env.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     cmp_ = sub.add_parser("compare", help="designs side by side (problem files or design.toml)")
@@ -256,6 +269,7 @@ def _print_design(summary: dict, out: Path) -> None:
           f"{f' (last of {solves} solves)' if solves > 1 else ''}, "
           f"{s['wall_time_s']:.2f} s in all, "
           f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
+    _print_requirements(summary)
     print(f"  written to {out}/")
 
 
@@ -296,7 +310,16 @@ def _print_simulation(summary: dict, out: Path) -> None:
     if integ.get("position_error_estimate_m") is not None:
         print(f"  integration: {integ['steps']} steps, position error <= "
               f"{integ['position_error_estimate_m']:.2g} m")
+    _print_requirements(summary)
     print(f"  written to {out}/")
+
+
+def _print_requirements(document: dict) -> None:
+    """The requirements table of a result (docs/conventions.md §5), failed first."""
+    from designer.results.requirements import lines
+
+    for line in lines(document.get("requirements") or []):
+        print(line)
 
 
 def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
@@ -322,7 +345,8 @@ def _solve_reliable(problem, args, out: Path) -> int:
 
     result = reliable_solve(problem, verbose=args.verbose,
                             progress=None if args.no_progress else _stage_printer(),
-                            workers=args.workers if args.workers > 1 else None)
+                            workers=args.workers if args.workers > 1 else None,
+                            scheduler=args.scheduler)
     _save_and_report(result, result.summary, args, out, _print_design)
     if not args.json:
         print("\n".join(reliability_lines(result.summary)))
@@ -467,6 +491,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.multistart is not None:
                 problem = _with_multistart(problem, args.multistart)
             result = designer.solve(problem, verbose=args.verbose, workers=args.workers,
+                                    scheduler=args.scheduler,
                                     progress=None if args.no_progress else _stage_printer())
             _save_and_report(result, result.summary, args, out, _print_design)
             if result.summary["status"] != "optimal" or not result.summary["verified"]:
@@ -477,6 +502,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "envelope":
             result = designer.envelope(problem, checkpoint=out, threads=args.threads,
+                                       workers=args.workers, scheduler=args.scheduler,
                                        progress=False if args.no_progress else None)
             result.save(out, figures=not args.no_figures)
             if args.json:

@@ -243,8 +243,9 @@ class Segment:
 
 @dataclass
 class _Group:
-    """Cases with the same number of segments, and each case's segments as
-    data: one compiled step serves them all, whatever their modes."""
+    """Cases and each case's segments as data (padded to the longest plan
+    with segments of no length): one compiled step serves them all,
+    whatever their modes and event orders."""
 
     index: np.ndarray  # case indices
     bounds: np.ndarray  # (n, S + 1) segment boundaries [s]
@@ -252,10 +253,11 @@ class _Group:
     releases: np.ndarray  # (n, S, strap-ons) 1 where a strap-on is released at the segment's start
     dynamic: np.ndarray  # (n, S) 1 where spring contact follows the state (δ > 0)
     impulsive: np.ndarray  # (n,) 1 when a black box's jump is impulsive
+    count: np.ndarray  # (n,) the case's own number of segments (the rest is padding)
 
     def take(self, sl) -> "_Group":
         return _Group(self.index[sl], self.bounds[sl], self.modes[sl], self.releases[sl],
-                      self.dynamic[sl], self.impulsive[sl])
+                      self.dynamic[sl], self.impulsive[sl], self.count[sl])
 
     def padded(self, size: int) -> "_Group":
         """The group padded to ``size`` cases with copies of its last."""
@@ -265,34 +267,41 @@ class _Group:
         def pad(a):  # noqa: E306
             return np.concatenate([a, np.repeat(a[-1:], extra, axis=0)])
         return _Group(pad(self.index), pad(self.bounds), pad(self.modes), pad(self.releases),
-                      pad(self.dynamic), pad(self.impulsive))
+                      pad(self.dynamic), pad(self.impulsive), pad(self.count))
 
 
 def _pack(model, plans) -> list[_Group]:
-    """Groups of the per-case plans ``plans``, each ``(rows, (impulsive,
-    segments), bounds (rows, S + 1))``: the cases with as many segments go
-    together, each with its own modes, releases and boundaries."""
-    by_count: dict = {}
+    """The one group of the per-case plans ``plans``, each ``(rows,
+    (impulsive, segments), bounds (rows, S + 1))``: every case with its own
+    modes, releases and boundaries, the shorter plans padded with segments
+    of no length (``count`` says how many are the case's)."""
+    if not plans:
+        return []
+    S_max = max(len(segments) for _, (_, segments), _ in plans)
+    parts = []
     arrays: dict = {}  # id of a plan's segments -> their arrays (plans share them)
     for rows, (impulsive, segments), bounds in plans:
         rows = np.atleast_1d(rows)
-        bounds = bounds if bounds.ndim == 2 else np.tile(bounds, (len(rows), 1))
-        S = len(segments)
+        k, S = len(rows), len(segments)
+        bounds = bounds if bounds.ndim == 2 else np.tile(bounds, (k, 1))
         if id(segments) not in arrays:
-            modes = np.array([seg.mode for seg in segments], dtype=float).reshape(S, -1)
-            rel = np.zeros((S, model.n))
+            modes = np.zeros((S_max, model.modes.size))
+            modes[:S] = np.array([seg.mode for seg in segments], dtype=float).reshape(S, -1)
+            rel = np.zeros((S_max, model.n))
             for i, seg in enumerate(segments):
                 for j in seg.release:
                     rel[i, j - 1] = 1.0
-            arrays[id(segments)] = (modes, rel, np.array([1.0 if seg.dynamic else 0.0
-                                                          for seg in segments]))
+            dyn = np.zeros(S_max)
+            dyn[:S] = [1.0 if seg.dynamic else 0.0 for seg in segments]
+            arrays[id(segments)] = (modes, rel, dyn)
         modes, rel, dyn = arrays[id(segments)]
-        k = len(rows)
-        by_count.setdefault(S, []).append((rows, bounds, np.broadcast_to(modes, (k, *modes.shape)),
-                                           np.broadcast_to(rel, (k, *rel.shape)),
-                                           np.broadcast_to(dyn, (k, S)), np.full(k, float(impulsive))))
-    return [_Group(*[np.ascontiguousarray(np.concatenate([item[f] for item in items]))
-                     for f in range(6)]) for _, items in sorted(by_count.items())]
+        padded = np.concatenate([bounds, np.repeat(bounds[:, -1:], S_max - S, axis=1)], axis=1)
+        parts.append((rows, padded, np.broadcast_to(modes, (k, *modes.shape)),
+                      np.broadcast_to(rel, (k, *rel.shape)), np.broadcast_to(dyn, (k, S_max)),
+                      np.full(k, float(impulsive)), np.full(k, S)))
+    return [_Group(*[np.ascontiguousarray(np.concatenate([part[f] for part in parts]))
+                     for f in range(7)])]
+
 
 # --------------------------------------------------------------------------
 
@@ -675,13 +684,13 @@ class BatchEvaluator:
             on = D > 0
             forward = (t[:, 1:] > t[:, :-1])[:, :, None]  # not a release jump
             c, i, r = np.nonzero((on[:, 1:] != on[:, :-1]) & forward)
-            tt = _roots(t[c], D[c, :, r], i)
+            tt = _roots(t, D, c, r, i)
             after = on[c, i + 1, r]
             found: list = [[] for _ in idx]
             for cc, time_, rr, state in zip(c.tolist(), tt.tolist(), r.tolist(), after.tolist()):
                 found[cc].append((time_, *rows[rr], bool(state)))
             for cc, case in enumerate(idx):
-                events[case] = sorted(found[cc])
+                events[case] = _debounced(found[cc])
         return events
 
     @staticmethod
@@ -693,9 +702,9 @@ class BatchEvaluator:
             d, tt = D[ok, r], t[ok]
             on = d > 0
             for i in np.nonzero((on[1:] != on[:-1]) & (tt[1:] > tt[:-1]))[0]:
-                found.append((float(_roots(tt[None, :], d[None, :], np.array([i]))[0]), j, k,
-                              bool(on[i + 1])))
-        return sorted(found)
+                found.append((float(_roots(tt[None, :], d[None, :, None], np.array([0]), np.array([0]),
+                                           np.array([i]))[0]), j, k, bool(on[i + 1])))
+        return _debounced(found)
 
     def _event_groups(self, P, events, cases) -> list[_Group]:
         """Plans whose segments end at the contact changes found; ``P`` are
@@ -960,65 +969,100 @@ class BatchEvaluator:
             P = np.vstack([P, np.repeat(P[-1:], size - n, axis=0)])
             group = group.padded(size)
         t, C, seg, _, D = self._run_chunk(group, P, h)
-        return t[:n], C[:n], seg, None, D[:n]
+        return t[:n], C[:n], seg[:n], None, D[:n]
 
     def _run_chunk(self, group: _Group, P, h):
-        """Integrate one chunk of cases of one plan; sample times (n, K),
-        clearance samples (n, K, R), segment of each sample (K,),
-        deflection samples (n, K, D).
+        """Integrate one chunk of cases; sample times (n, K), clearance
+        samples (n, K, R), segment of each sample (n, K), deflection
+        samples (n, K, D).
 
-        States and derivatives pass from one step to the next through
-        two pairs of buffers bound to the compiled step (no copies); the
-        samples are written in place into one array per segment."""
+        Every case runs its own plan, step after step: at global step g
+        each case is in one of its segments (its mode flags an input of
+        the compiled step), a case that starts a segment there is first
+        released (the jump, with its release mask) and gets its derivative
+        anew, and a case that ends one is observed at its end. Each case's
+        samples are, in order, its steps' and its segments' ends, as if it
+        ran alone; the shorter sequences are padded with copies of their
+        last sample (times equal: no parabola, no crossing joins them).
+        States and derivatives pass from one step to the next through two
+        pairs of buffers bound to the compiled step (no copies)."""
         n = len(P)
         M = self._samples
         bounds = group.bounds
+        rows = np.arange(n)
+        S_max = bounds.shape[1] - 1
+        length = bounds[:, 1:] - bounds[:, :-1]
+        real = np.arange(S_max)[None, :] < group.count[:, None]
+        steps = np.where(real, np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine, 0)
+        hs = length / np.maximum(steps, 1)
+        ends = np.cumsum(steps, axis=1)
+        total = ends[:, -1]
+        G = int(total.max())
+        g = np.arange(G)
+        # each case's segment at each global step (its last one once it is done)
+        seg_at = np.minimum((g[None, :, None] >= ends[:, None, :]).sum(axis=2), group.count[:, None] - 1)
+        valid = g[None, :] < total[:, None]
+        k_in = np.where(valid, g[None, :] - (ends - steps)[rows[:, None], seg_at], steps[rows[:, None], seg_at])
+        t0 = bounds[rows[:, None], seg_at]
+        T = t0 + k_in * hs[rows[:, None], seg_at]
+        H = np.where(valid, hs[rows[:, None], seg_at], 0.0)
+        fresh = valid & (k_in == 0)
+        last = valid & (k_in == steps[rows[:, None], seg_at] - 1)
+        T_end = bounds[rows[:, None], seg_at + 1]
         impulsive = np.ascontiguousarray(group.impulsive)
         Pf = np.ascontiguousarray(P.ravel())
         X = np.ascontiguousarray(np.tile(self._project(self.model.initial_state()), n))
         X2 = np.empty_like(X)
-        F, F2 = np.empty_like(X), np.empty_like(X)
-        times, cs, ds, seg_of = [], [], [], []
-        R = D_rows = None
+        F, F2, Fn = np.empty_like(X), np.empty_like(X), np.empty_like(X)
         step, observe = self._call("step", n), self._call("observe", n)
-        for s in range(bounds.shape[1] - 1):
-            t0 = np.ascontiguousarray(bounds[:, s])
-            length = bounds[:, s + 1] - t0
-            mode = np.ascontiguousarray(group.modes[:, s].ravel())
-            dynamic = np.ascontiguousarray(group.dynamic[:, s])
-            if group.releases[:, s].any():
-                release = np.ascontiguousarray(group.releases[:, s].ravel())
-                self._call("jump", n)([X, t0, Pf, mode, release, impulsive], [X2])
-                X, X2 = X2, X
-            steps = np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine
-            hs = length / steps
-            self._call("rhs", n)([X, t0, Pf, mode, dynamic], [F])
-            if R is None:
-                R, D_rows = observe.nnz_out(0) // n, observe.nnz_out(1) // n
-            K = int(steps.max())
-            C = np.empty((K, n, M, R))
-            D = np.empty((K, n, M, D_rows))
-            T = np.empty((K, n))
-            H = np.empty((K, n))
-            for k in range(K):
-                H[k] = np.where(k < steps, hs, 0.0)
-                T[k] = t0 + np.minimum(k, steps) * hs
-                step([X, F, T[k], H[k], Pf, mode, dynamic], [X2, F2, C[k], D[k]])
-                X, X2 = X2, X
-                F, F2 = F2, F
-            Ce = np.empty((n, 1, R))
-            De = np.empty((n, 1, D_rows))
-            observe([X, np.ascontiguousarray(t0 + length), Pf, mode, dynamic], [Ce, De])
-            frac = np.arange(M) / M
-            times.append((T.T[:, :, None] + H.T[:, :, None] * frac).reshape(n, K * M))
-            times.append((t0 + length)[:, None])
-            cs.append(C.transpose(1, 0, 2, 3).reshape(n, K * M, R))
-            cs.append(Ce)
-            ds.append(D.transpose(1, 0, 2, 3).reshape(n, K * M, D_rows))
-            ds.append(De)
-            seg_of += [s] * (K * M + 1)
-        return (np.concatenate(times, axis=1), np.concatenate(cs, axis=1), np.array(seg_of),
-                None, np.concatenate(ds, axis=1))
+        R, D_rows = observe.nnz_out(0) // n, observe.nnz_out(1) // n
+        C = np.empty((G, n, M + 1, R))
+        D = np.empty((G, n, M + 1, D_rows))
+        nr = len(X) // n
+        Ck, Dk = np.empty((n, M, R)), np.empty((n, M, D_rows))
+        for k in range(G):
+            s_k = seg_at[:, k]
+            mode = np.ascontiguousarray(group.modes[rows, s_k].ravel())
+            dynamic = np.ascontiguousarray(group.dynamic[rows, s_k])
+            tk = np.ascontiguousarray(T[:, k])
+            if fresh[:, k].any():
+                release = group.releases[rows, s_k] * fresh[:, k, None]
+                if release.any():
+                    self._call("jump", n)([X, tk, Pf, mode, np.ascontiguousarray(release.ravel()),
+                                           impulsive], [X2])
+                    X, X2 = X2, X
+                self._call("rhs", n)([X, tk, Pf, mode, dynamic], [Fn])
+                new = fresh[:, k]
+                F.reshape(n, nr)[new] = Fn.reshape(n, nr)[new]
+            step([X, F, tk, np.ascontiguousarray(H[:, k]), Pf, mode, dynamic], [X2, F2, Ck, Dk])
+            C[k, :, :M] = Ck  # (the compiled step writes contiguous buffers)
+            D[k, :, :M] = Dk
+            X, X2 = X2, X
+            F, F2 = F2, F
+            if last[:, k].any():
+                Ce = np.empty((n, 1, R))
+                De = np.empty((n, 1, D_rows))
+                observe([X, np.ascontiguousarray(T_end[:, k]), Pf, mode, dynamic], [Ce, De])
+                C[k, :, M:] = Ce
+                D[k, :, M:] = De
+        # each case's samples in its own order: its steps', each segment's end after its last step
+        frac = np.arange(M) / M
+        times = np.concatenate([T[:, :, None] + H[:, :, None] * frac, T_end[:, :, None]], axis=2)
+        keep = np.concatenate([np.repeat(valid[:, :, None], M, axis=2), last[:, :, None]], axis=2)
+        seg = np.repeat(seg_at[:, :, None], M + 1, axis=2)
+        keep, times, seg = keep.reshape(n, -1), times.reshape(n, -1), seg.reshape(n, -1)
+        order = np.argsort(~keep, axis=1, kind="stable")
+        K = int(keep.sum(axis=1).max())
+        count = keep.sum(axis=1)
+        # the padding: copies of the case's last sample, in segments of their own
+        pick = np.where(np.arange(K)[None, :] < count[:, None], order[:, :K],
+                        order[rows, count - 1][:, None])
+        pad = np.arange(K)[None, :] >= count[:, None]
+        seg_out = np.where(pad, -1 - np.arange(K)[None, :], np.take_along_axis(seg, pick, axis=1))
+        Cf = C.transpose(1, 0, 2, 3).reshape(n, G * (M + 1), R)
+        Df = D.transpose(1, 0, 2, 3).reshape(n, G * (M + 1), D_rows)
+        return (np.take_along_axis(times, pick, axis=1), np.take_along_axis(Cf, pick[:, :, None], axis=1),
+                seg_out, None, np.take_along_axis(Df, pick[:, :, None], axis=1))
 
     def _reduce(self, t, C, seg, _unused=None):
         """Minimum, its time and the first time below the margin of every row."""
@@ -1071,8 +1115,9 @@ def refine_samples(t: np.ndarray, c: np.ndarray, seg: np.ndarray, margin: float)
     ----------
     t, c : ndarray (n, K)
         Sample times [s] and clearances [m] of n cases.
-    seg : ndarray (K,)
-        Segment of each sample; parabolas never join two segments.
+    seg : ndarray (K,) or (n, K)
+        Segment of each sample (of every case, or per case); parabolas
+        never join two segments.
     margin : float
         m.
 
@@ -1082,6 +1127,7 @@ def refine_samples(t: np.ndarray, c: np.ndarray, seg: np.ndarray, margin: float)
         ``first`` is NaN where the clearance never falls below the margin.
     """
     n, K = c.shape
+    seg = np.broadcast_to(seg, c.shape)
     cmin = c.min(axis=1)
     i = np.argmin(c, axis=1)
     tmin = t[np.arange(n), i]
@@ -1092,9 +1138,9 @@ def refine_samples(t: np.ndarray, c: np.ndarray, seg: np.ndarray, margin: float)
         first[r] = t[r, np.argmax(below[r], axis=1)]
         return cmin, tmin, first
     # sampled local minima inside a segment (ties: the first of a run)
-    inner = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])
+    inner = (seg[:, :-2] == seg[:, 1:-1]) & (seg[:, 2:] == seg[:, 1:-1])
     cm = c[:, 1:-1]
-    local = (cm < c[:, :-2]) & (cm <= c[:, 2:]) & inner[None, :]
+    local = (cm < c[:, :-2]) & (cm <= c[:, 2:]) & inner
     r, k = np.nonzero(local)
     k = k + 1
     a, b, ok = _parabola(t, c, r, k)
@@ -1127,7 +1173,7 @@ def refine_samples(t: np.ndarray, c: np.ndarray, seg: np.ndarray, margin: float)
         km = np.maximum(kk - 1, 0)
         tk, ck = t[rows, kk], c[rows, kk]
         t0, c0 = t[rows, km], c[rows, km]
-        start = (kk == 0) | (seg[km] != seg[kk]) | (t0 >= tk)
+        start = (kk == 0) | (seg[rows, km] != seg[rows, kk]) | (t0 >= tk)
         with np.errstate(divide="ignore", invalid="ignore"):
             chord = tk + (t0 - tk) * (ck - margin) / (ck - c0)
         a2, b2, ok2 = _parabola(t, c, rows, np.minimum(kk, K - 2))
@@ -1181,22 +1227,27 @@ def _scatter(parts, n, ev) -> BatchResult:
             d.pop(PASSAGE)
     return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment, passed)
 
-def _roots(t, d, i) -> np.ndarray:
-    """Zeros of the samples ``d(t)`` between ``t[m, i[m]]`` and
-    ``t[m, i[m] + 1]`` for every row m of ``t`` and ``d`` (m, K): of the
-    parabola through them and the sample before (else the one after) when
-    it is at a distinct time and the parabola has a zero in the interval,
-    else of the chord."""
-    m = np.arange(len(i))
-    t0, t1, d0, d1 = t[m, i], t[m, i + 1], d[m, i], d[m, i + 1]
+def _roots(t, d, c, r, i) -> np.ndarray:
+    """Zeros of the samples ``d[c, :, r]`` at times ``t[c]`` between
+    samples ``i`` and ``i + 1``, for every (c, r, i) at once (``t`` (n, K),
+    ``d`` (n, K, rows)): of the parabola through them and the sample before
+    (else the one after) when it is at a distinct time and the parabola has
+    a zero in the interval, else of the chord. Only the four samples
+    around each crossing are read."""
+    K = t.shape[1]
+
+    def at(j):  # the samples j of every crossing
+        jj = np.clip(j, 0, K - 1)
+        return t[c, jj], d[c, jj, r]
+
+    t0, d0 = at(i)
+    t1, d1 = at(i + 1)
     chord = t0 + (t1 - t0) * d0 / (d0 - d1)
     out = chord.copy()
     pending = np.ones(len(i), dtype=bool)
-    K = t.shape[1]
     for third in (i - 1, i + 2):
         ok = pending & (third >= 0) & (third < K)
-        j = np.clip(third, 0, K - 1)
-        tj, dj = t[m, j], d[m, j]
+        tj, dj = at(third)
         before = third < i
         # the three points in time order, relative to t0
         xa = np.where(before, tj, t0) - t0
@@ -1217,8 +1268,8 @@ def _roots(t, d, i) -> np.ndarray:
             r2 = np.where(c2 != 0, c0 / q, np.nan)
         real = (c2 == 0) | (disc >= 0)
         best = np.full(len(i), np.nan)
-        for r in (r1, r2):
-            tr = r + t0
+        for root in (r1, r2):
+            tr = root + t0
             inside = real & np.isfinite(tr) & (tr >= t0) & (tr <= t1)
             closer = inside & (np.isnan(best) | (np.abs(tr - chord) < np.abs(best - chord)))
             best = np.where(closer, tr, best)
@@ -1250,7 +1301,42 @@ def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done:
             getattr(out, k)[c][rows[done]] = v[done]
     return out
 
+def _debounced(found: list) -> list:
+    """Contact changes ``(time, j, k, on)`` sorted by time, with the sign
+    noise of δ at a located event removed: the changes of one spring less
+    than :data:`EVENT_TIME_TOL` apart are one change (to the state after
+    the last of them), or none when they return to the state before. A
+    ring whose springs all let go at one instant puts every later pass's
+    segment boundaries on those instants, where δ is zero to rounding; a
+    spurious "on" there would keep a spring pulling for the rest of the
+    window (six and nine strap-on rings collided by 1.7 m in the batch
+    while the simulator found them 0.1 m clear)."""
+    by_spring: dict = {}
+    for e in sorted(found):
+        by_spring.setdefault(e[1:3], []).append(e)
+    out = []
+    for (j, k), changes in by_spring.items():
+        state = not changes[0][3]  # the state before the first change
+        i = 0
+        while i < len(changes):
+            cluster = [changes[i]]
+            while i + len(cluster) < len(changes) and \
+                    changes[i + len(cluster)][0] - cluster[-1][0] <= EVENT_TIME_TOL:
+                cluster.append(changes[i + len(cluster)])
+            after = cluster[-1][3]
+            if after != state:
+                out.append((cluster[0][0], j, k, after))
+                state = after
+            i += len(cluster)
+    return sorted(out)
+
+
 def _events_converged(a, b) -> bool:
+    """Whether two passes found the same contact changes, each to within
+    :data:`EVENT_TIME_TOL` (changes at one instant compared spring by
+    spring: their order in time is rounding)."""
+    a = [sorted(e, key=lambda x: (x[1], x[2], x[0])) for e in a]
+    b = [sorted(e, key=lambda x: (x[1], x[2], x[0])) for e in b]
     for ea, eb in zip(a, b):
         if len(ea) != len(eb):
             return False

@@ -4,16 +4,23 @@ Moment objectives are not convex: the spring design's local solves from
 other starts stop at 70.9, 180, 504 and 580 N m against 41.8 N m. With
 ``[design] multistart = N`` the solve (:func:`designer.design.solve.solve`)
 also starts from N designs drawn in the bounds by a seeded Latin
-hypercube (scipy.stats.qmc), solves every start (in ``workers``
-processes), and keeps the best verified and certified optimum.
+hypercube (scipy.stats.qmc), solves every start (in this process, or
+each as one task on Dask workers), and keeps the best verified and
+certified optimum.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+import logging
+import threading
 
 import numpy as np
+
+_ONE_AT_A_TIME = threading.Lock()
+"""Held by a start while it is solved in a Dask worker process: a worker
+started with several threads solves its starts one after another (a solve
+shares its process's caches of compiled models and functions, and is not
+made or tested to run beside another)."""
 
 
 def latin_hypercube_starts(spec, n: int, seed: int) -> list[dict]:
@@ -31,15 +38,62 @@ def latin_hypercube_starts(spec, n: int, seed: int) -> list[dict]:
     return [{v.name: float(x) for v, x in zip(spec.variables, row)} for row in points]
 
 
-def run_starts(function, problem, starts: list[dict], workers: int = 1) -> list:
-    """``function(problem, start)`` for every start, in order: in this
-    process (``workers = 1``) or in that many new ones ("spawn": no CasADi
-    state is shared)."""
-    if workers <= 1 or len(starts) <= 1:
+def run_starts(function, problem, starts: list[dict], workers: int = 1,
+               scheduler: str | None = None) -> list:
+    """``function(problem, start)`` for every start, in the starts' order.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (Dask pickles it by reference).
+    workers : int
+        1: every start in this process, one after another; more: each
+        start one task on a local Dask cluster of this many (at most one a
+        start) single-threaded worker processes, started for the call.
+    scheduler : str, optional
+        Each start one task on the running Dask cluster of this scheduler
+        (then ``workers`` is not used).
+
+    Returns
+    -------
+    list
+        The results in the order of ``starts``, whichever finished first:
+        the same on any engine.
+    """
+    if not starts:
+        return []
+    if scheduler is None and (workers <= 1 or len(starts) <= 1):
         return [function(problem, start) for start in starts]
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        return list(pool.map(function, [problem] * len(starts), starts))
+    return _on_dask(function, problem, starts, min(workers, len(starts)), scheduler)
+
+
+def _on_dask(function, problem, starts: list[dict], workers: int, scheduler: str | None) -> list:
+    """Each start one Dask task, the results gathered in the starts' order.
+    (The studies' engine, :mod:`designer.studies.engine`, is a layer above
+    this one: its cluster is set up alike, single-threaded workers.)"""
+    from distributed import Client, LocalCluster  # Dask: only when asked for
+
+    cluster = None
+    try:
+        if scheduler is None:
+            # ":0", a free port for the dashboard: 8787 may be another cluster's
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR)
+        with Client(cluster if cluster is not None else scheduler) as client:
+            # one copy of the problem per worker (in a list: one future for it)
+            shared = client.scatter([problem], broadcast=True)[0]
+            futures = [client.submit(_solve_alone, function, shared, start, pure=False)
+                       for start in starts]
+            return client.gather(futures)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _solve_alone(function, problem, start: dict):
+    """``function(problem, start)``, one start at a time in this process (:data:`_ONE_AT_A_TIME`)."""
+    with _ONE_AT_A_TIME:
+        return function(problem, start)
 
 
 def best_start(outcomes: list[dict]) -> int | None:

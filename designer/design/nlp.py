@@ -21,7 +21,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from designer.criteria import build_look_ahead, build_smooth, excursion
+from designer.criteria import build_look_ahead, build_smooth, excursion, history
 from designer.criteria import zone as zone_criterion
 from designer.design import jacobian
 from designer.design.collocation import PhaseGrid, Scheme, transcribe_phase
@@ -101,10 +101,13 @@ _LOOK_AHEAD: OrderedDict = OrderedDict()
 
 WINDOW_END_SCREEN = 1.0
 """m: the NLP carries a scenario's window-end condition only when its
-starting design's look-ahead comes within this of the margin. Far from it
-(8.4 m above on Example 1's thrust design) the condition changes no
-optimum but its rate term, the derivative of the whole right-hand side,
-slowed the quasi-Newton solve from 40 iterations to more than 60. The
+starting design keeps its margin in the window and its look-ahead comes
+within this of the margin. Far from it (8.4 m above on Example 1's thrust
+design) the condition changes no optimum but its rate term, the
+derivative of the whole right-hand side, slowed the quasi-Newton solve
+from 40 iterations to more than 60; from a start that strikes the core
+(Example 1's bottom thruster at 19 kN, a multistart's start) it kept
+IPOPT's restoration from the feasible design it finds without it. The
 simulator's evaluations (the certificate, the local search) always carry
 it."""
 
@@ -493,12 +496,14 @@ class DesignNLP:
             # so fast that it would reach the margin within one more window
             # (docs/conventions.md §3; the verification's completion test
             # judges the design, this keeps the NLP away from designs it
-            # would refuse). Screened: only where the start comes within
-            # WINDOW_END_SCREEN of the margin
+            # would refuse). Screened: only where the start keeps its
+            # margin and comes within WINDOW_END_SCREEN of it at the end
             ahead = look_ahead(sg.x_end, sg.t_end, sg.p, sg.phases[-1].mode,
                                sg.p[model.index["problem.duration"]])
             con = ahead[[i for i, lab in enumerate(labels) if lab[1] in reps]] >= m_par
-            if window_end_value(cm, spec.criteria, sg.traj) - margin < WINDOW_END_SCREEN:
+            ahead_start = window_end_value(cm, spec.criteria, sg.traj) - margin
+            if ahead_start < WINDOW_END_SCREEN and \
+                    history.least_clearance(sg.traj, spec.criteria, margin) >= margin:
                 opti.subject_to(con)
                 conditions.append((s_i, "window_end", None, con, 1.0, False))
             if c.final_radial_gap is not None:

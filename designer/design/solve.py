@@ -58,6 +58,7 @@ from designer.problem import scenarios as scenario_mod
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
+from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, save_document
 from designer.simulation.metrics import moment_rms
 from designer.simulation.run import simulate
@@ -255,14 +256,15 @@ def _min_clearances(result) -> dict:
     return out
 
 def solve(problem: Problem, *, verbose: bool = False, progress=None, workers: int = 1,
-          start: dict | None = None) -> DesignResult:
+          scheduler: str | None = None, start: dict | None = None) -> DesignResult:
     """Solve the problem's ``[design]`` and verify the optimum.
 
     With ``[design] multistart = N`` also from N seeded Latin-hypercube
-    starts (:mod:`designer.design.multistart`), solved in ``workers``
-    processes; the best verified and certified optimum is kept and
-    re-solved here from its values, so the result does not depend on
-    ``workers``; ``summary["multistart"]`` lists every start.
+    starts (:mod:`designer.design.multistart`), solved in this process or
+    each as one Dask task; the best verified and certified optimum is kept
+    and re-solved here from its values, so the result does not depend on
+    ``workers`` or ``scheduler``; ``summary["multistart"]`` lists every
+    start.
 
     Parameters
     ----------
@@ -274,7 +276,11 @@ def solve(problem: Problem, *, verbose: bool = False, progress=None, workers: in
         ``progress(message)`` at each stage (start, NLP build and solve,
         verification), for a long solve's progress display.
     workers : int
-        Processes for the multistart's starts (1: in this process).
+        The multistart's starts in this process (1), or on a local Dask
+        cluster of this many single-threaded workers.
+    scheduler : str, optional
+        The multistart's starts on the running Dask cluster of this
+        scheduler (``tcp://host:8786``) instead.
     start : dict, optional
         Variable name -> starting value, instead of the problem's (no
         convex start, no multistart).
@@ -292,22 +298,26 @@ def solve(problem: Problem, *, verbose: bool = False, progress=None, workers: in
         raise ProblemError("design", "the problem has no [design] section to solve "
                                      "(docs/design.md)", problem.source)
     if spec.multistart > 0 and start is None:
-        return _multistart(problem, verbose, progress, workers)
+        return _multistart(problem, verbose, progress, workers, scheduler)
     return _solve_single(problem, verbose, progress, start)
 
 
-def _multistart(problem, verbose, progress, workers) -> DesignResult:
-    """The problem's own start here, the Latin-hypercube ones in ``workers``
-    processes, and the best re-solved here from its optimum."""
+def _multistart(problem, verbose, progress, workers, scheduler) -> DesignResult:
+    """The problem's own start here, the Latin-hypercube ones here or as
+    Dask tasks (:func:`run_starts`), and the best re-solved here from its
+    optimum."""
     spec = problem.design
     say = progress or (lambda message: None)
     starts = latin_hypercube_starts(spec, spec.multistart, spec.multistart_seed)
+    where = (f"on the Dask cluster at {scheduler}" if scheduler is not None else
+             "in this process" if workers <= 1 or len(starts) <= 1 else
+             f"on a local Dask cluster of {min(workers, len(starts))} workers")
     say(f"multistart: the problem's start and {len(starts)} Latin-hypercube starts "
-        f"(seed {spec.multistart_seed}) on {workers} worker(s)")
+        f"(seed {spec.multistart_seed}) {where}")
     tic = time.perf_counter()
     own = _solve_single(problem, verbose, progress, None)
     outcomes = [_outcome(None, own.summary, time.perf_counter() - tic)]
-    outcomes += run_starts(start_outcome, problem, starts, workers)
+    outcomes += run_starts(start_outcome, problem, starts, workers, scheduler)
     best = best_start(outcomes)
     result = own
     if best is not None and best > 0:
@@ -505,6 +515,7 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
                                                   sol.condition_multipliers, objective=sol.objective)
     if mesh.side is not None:
         mesh.side.close()  # done, or not wanted
+    summary["requirements"] = requirements.of_design(summary)
     text = design_toml(problem, expand_linked(spec.variables, sol.variables))
     return DesignResult(problem, spec_optimum(problem, sol), sol, verification, start_sims,
                         scenarios, summary, text, history)

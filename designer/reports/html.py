@@ -847,6 +847,26 @@ def _file_size(n: int) -> str:
         return f"{n} B"
     return f"{n / 1e3:.1f} kB" if n < 1e6 else f"{n / 1e6:.2f} MB"
 
+def _requirements_section(docs: list[dict]) -> str:
+    """The sign-off table at the top of the page: every requirement the
+    problem file states against its value (``requirements`` of each
+    document, designer.results.requirements), failed first."""
+    rows = [r for d in docs for r in (d.get("requirements") or [])]
+    if not rows:
+        return ""
+    failed = sum(r["pass"] is False for r in rows)
+    undecided = sum(r["pass"] is None for r in rows)
+    head = (f"{failed} of {len(rows)} requirements FAILED" if failed else
+            f"every requirement met ({len(rows)})" if not undecided else
+            f"{len(rows) - undecided} of {len(rows)} requirements met, {undecided} without a limit")
+    cells = [[{True: "pass", False: "FAIL", None: "—"}[r["pass"]], r["name"],
+              _fmt(r["value"]) if not isinstance(r["value"], str) else r["value"], r["unit"] or "",
+              "" if r["margin"] is None else _fmt(r["margin"]), r.get("where") or ""] for r in rows]
+    return (f'<section id="requirements"><h2>Requirements</h2>'
+            f'{_verdict(head, False if failed else (None if undecided else True))}'
+            f'{_table(["", "requirement", "value", "unit", "margin", "where"], cells)}</section>')
+
+
 def _files_section(folder: Path, skip: Path) -> str:
     """The folder's files (subfolders included, hidden files left out)."""
     rows = []
@@ -918,10 +938,14 @@ def render(folder: str | Path, *, skip: Path | None = None) -> str:
         html_, doc = _section(kind, folder, figures[kind.key])
         sections.append(html_)
         docs.append(doc)
+    signed = _requirements_section(docs)
+    if signed:
+        sections.insert(0, signed)
     if other:
         sections.append(f'<section id="figures"><h2>Other figures</h2>{_figures(other)}</section>')
     sections.append(_files_section(folder, (skip or folder / REPORT_NAME).resolve()))
-    links = ([(k.key, k.title) for k in kinds] + ([("figures", "Other figures")] if other else [])
+    links = ([("requirements", "Requirements")] if signed else []) + \
+        ([(k.key, k.title) for k in kinds] + ([("figures", "Other figures")] if other else [])
              + [("files", "Files")])
     css = (Path(__file__).parent / "report.css").read_text(encoding="utf-8")
     return _TEMPLATES.get_template("page.html.j2").render(

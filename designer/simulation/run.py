@@ -16,6 +16,7 @@ from designer.model.rotations import rot_x
 from designer.model.state import ROW_ANGLES, ROW_RATES, VELOCITY
 from designer.problem.load import as_problem, with_values
 from designer.problem.schema import Problem
+from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json, trajectory_csv
 from designer.simulation import completion
 from designer.simulation.metrics import disturbance_summary
@@ -275,6 +276,7 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float,
     summary["core"].update(entries["core"])
     for entry in strapons:
         entry.update(entries["strapons"][entry["number"]])
+    summary["requirements"] = requirements.of_simulation(summary)
     boundary = None
     if "zone" in clearances:
         th = clearances["zone"].aux["theta3"]

@@ -40,6 +40,7 @@ from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.problem.load import as_problem
 from designer.problem.schema import Problem
+from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
 from designer.simulation.run import simulate
@@ -171,6 +172,7 @@ def compare(problems: list[Problem], *, samples: int | None = None) -> Compariso
         designs.append(entry)
         runs += design_runs
     document = {"criteria": criteria, "units": UNITS, "designs": designs}
+    document["requirements"] = requirements.of_comparison(document)
     return ComparisonResult(list(problems), document, runs)
 
 def contact_probability(problem, samples: int) -> dict | None:
@@ -571,6 +573,8 @@ def print_comparison(document: dict, out: Path) -> None:
         print(f"  robustness {robustness_text(d).replace('`', '')}")
         if probability_text(d):
             print(f"  {probability_text(d).replace('`', '')}")
+    for line in requirements.lines(document.get("requirements") or []):
+        print(line)
     print(f"  written to {out}/")
 
 __all__ = ["ComparisonResult", "Run", "compare", "print_comparison"]

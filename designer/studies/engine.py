@@ -1,11 +1,12 @@
-"""Where blocks of samples run: in this process on both cores, or on a Dask
+"""Where a study's work runs: in this process on both cores, or on a Dask
 cluster (a local one started here, or an existing one by its address).
 
-A run is a list of independent blocks; :func:`run_blocks` hands them to an
-executor, collects each finished block as it arrives (in any order),
-checkpoints the finished ones atomically and drives a progress bar. Blocks
-are pure functions of (job, block number), so where and in which order they
-run never changes a result.
+A sweep (Monte Carlo samples, envelope cases) is a list of independent
+blocks; :func:`run_blocks` hands them to an executor, collects each
+finished block as it arrives (in any order), checkpoints the finished ones
+atomically and drives a progress bar. Blocks are pure functions of (job,
+block number), so where and in which order they run never changes a
+result.
 
 Dask (``dask.distributed``) is used because it is the standard Python
 engine for this shape of work: one scheduler API from a laptop to a
@@ -16,8 +17,10 @@ nothing but this package installed.
 from __future__ import annotations
 
 import logging
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +29,11 @@ from designer.studies.checkpoint import Checkpoint
 
 CHECKPOINT_INTERVAL = 2.0
 """s, least time between two checkpoint writes (the last block is always written)."""
+_ONE_AT_A_TIME = threading.Lock()
+"""Held by a task while it runs in a worker process: the batch evaluator a
+job keeps per process is not thread-safe (two envelope blocks at once on
+a worker of two threads failed, sharing its case plans), so a worker
+started with several threads runs its tasks one after another."""
 
 
 @dataclass
@@ -52,6 +60,9 @@ class Engine:
     @classmethod
     def choose(cls, workers: int | None = None, scheduler: str | None = None,
                threads: int = 2) -> Engine:
+        """The running cluster of ``scheduler``, else a local cluster of
+        ``workers``, else this process on ``threads`` cores (both given:
+        ValueError)."""
         if scheduler is not None and workers is not None:
             raise ValueError("give either workers (a local Dask cluster) or scheduler (a running "
                              "one), not both")
@@ -112,28 +123,48 @@ def run_blocks(engine: Engine, task: Callable, job: dict, blocks: int, store: Ca
         if checkpoint is not None and done.any() and not done.all():
             checkpoint.save(int(done.sum()), {**arrays, "__done__": done})
 
-def _run_dask(engine: Engine, task, job, todo, finished) -> None:
+@contextmanager
+def dask_client(engine: Engine) -> Iterator:
+    """A ``distributed.Client`` of the engine: of a local cluster of
+    ``engine.workers`` single-threaded processes started here (closed with
+    the client), or of the running cluster at ``engine.scheduler``."""
+    from distributed import Client, LocalCluster
 
-    from distributed import Client, LocalCluster, as_completed
-
+    if engine.kind not in ("dask-local", "dask"):
+        raise ValueError(f"not a Dask engine: {engine.kind!r}")
     cluster = None
-    if engine.kind == "dask-local":
-        # ":0", a free port: with None the scheduler's HTTP server still
-        # takes 8787 and warns when another cluster holds it
-        cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
-        client = Client(cluster)
-    else:
-        client = Client(engine.scheduler)
     try:
-        # one copy of the job per worker (a list: scatter would split a dict)
-        job_future = client.scatter([job], broadcast=True)[0]
-        futures = {client.submit(task, job_future, b, pure=False): b for b in todo}
-        for future in as_completed(futures):
-            finished(futures[future], future.result())
+        if engine.kind == "dask-local":
+            # ":0", a free port: with None the scheduler's HTTP server still
+            # takes 8787 and warns when another cluster holds it
+            cluster = LocalCluster(n_workers=engine.workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR)
+            client = Client(cluster)
+        else:
+            client = Client(engine.scheduler)
+        try:
+            yield client
+        finally:
+            client.close()
     finally:
-        client.close()
         if cluster is not None:
             cluster.close()
 
-__all__ = ["Engine", "run_blocks"]
+
+def _run_dask(engine: Engine, task, job, todo, finished) -> None:
+
+    from distributed import as_completed
+
+    with dask_client(engine) as client:
+        # one copy of the job per worker (a list: scatter would split a dict)
+        job_future = client.scatter([job], broadcast=True)[0]
+        futures = {client.submit(_serially, task, job_future, b, pure=False): b for b in todo}
+        for future in as_completed(futures):
+            finished(futures[future], future.result())
+
+def _serially(task: Callable, shared, item):
+    """``task(shared, item)``, one task at a time in this process (:data:`_ONE_AT_A_TIME`)."""
+    with _ONE_AT_A_TIME:
+        return task(shared, item)
+
+__all__ = ["Engine", "dask_client", "run_blocks"]

@@ -8,8 +8,11 @@ optionally ``[scenarios]`` (uncertain conditions), :func:`envelope`
    clearance (over the window, and after it up to the strap-ons' passage
    past the vehicle's aft end: :mod:`designer.batch.completion`), the safe
    mask (clearance >= margin) and the common safe region (safe in every
-   scenario); long sweeps show a progress bar and checkpoint finished
-   blocks, so an interrupted sweep resumes where it stopped;
+   scenario); the cases run in blocks cut by case index, in this process
+   or on Dask workers (:mod:`designer.studies.engine`), so the results do
+   not depend on where they ran; long sweeps show a progress bar and
+   checkpoint finished blocks, so an interrupted sweep resumes where it
+   stopped, on any engine;
 2. refines the boundary of every scenario's region and of the common region
    beyond the grid: bisection along the grid lines with the batch evaluator
    (:func:`designer.studies.region.refined_boundary`);
@@ -50,6 +53,7 @@ from designer.simulation import completion
 from designer.simulation.trajectory import RTOL, compiled_model, integrate, schedule
 from designer.studies import memory, region
 from designer.studies.checkpoint import Checkpoint, fingerprint
+from designer.studies.engine import Engine, run_blocks
 
 BLOCK = 16384
 """Most cases per checkpointed block of the sweep (fewer when cases are
@@ -59,7 +63,8 @@ BLOCK_WORK = 2_000_000
 CHECKPOINT_NAME = "envelope-checkpoint.npz"
 INTERIOR_LATTICE = 21
 """Points per axis of the lattice checked inside each shape by the batch evaluator."""
-VERSION = 2
+VERSION = 3
+"""Of the checkpoint's layout (3: a done flag per block, blocks finished in any order)."""
 
 
 @dataclass(repr=False)
@@ -132,7 +137,8 @@ class EnvelopeResult:
         return written
 
 def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress: bool | None = None,
-             threads: int = 2) -> EnvelopeResult:
+             threads: int = 2, workers: int | None = None,
+             scheduler: str | None = None) -> EnvelopeResult:
     """Compute a problem's specification envelope (module notes).
 
     Parameters
@@ -148,7 +154,14 @@ def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress
     progress : bool, optional
         Show a progress bar (default: when standard error is a terminal).
     threads : int
-        Cores of the batch evaluator.
+        Cores of the batch evaluator in this process (the whole sweep
+        without Dask; the boundaries and the verification always).
+    workers : int, optional
+        Run the sweep's blocks on a local Dask cluster of this many
+        single-threaded workers.
+    scheduler : str, optional
+        Run them on the running Dask cluster of this scheduler
+        (``tcp://host:8786``). The result is the same on every engine.
 
     Returns
     -------
@@ -164,6 +177,7 @@ def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress
     env = problem.envelope
     if env is None:
         raise ProblemError("envelope", "the problem has no [envelope] section", problem.source)
+    engine = Engine.choose(workers, scheduler, threads)  # a conflict is refused before any work
     t_start = time.perf_counter()
     criteria = list(env.criteria or problem.clearance.criteria)
     margin = float(problem.clearance.margin if env.margin is None else env.margin)
@@ -190,7 +204,7 @@ def envelope(problem: Problem, *, checkpoint: str | Path | None = None, progress
 
     t0 = time.perf_counter()
     sweep, resumed, ck = _sweep(evaluator, axes, scenarios, problem, criteria, margin, checkpoint,
-                                progress)
+                                progress, engine)
     timing["sweep"] = time.perf_counter() - t0
     S, n1, n2 = len(scenarios), len(a), len(b)
     by_criterion = {c: sweep[f"min_{c}"].reshape(S, n1, n2) for c in criteria}
@@ -270,10 +284,11 @@ def _case_values(axes, scenarios, index: np.ndarray) -> dict:
         values[path] = np.array([scenarios[k].get(path, np.nan) for k in range(len(scenarios))])[s]
     return values
 
-def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progress):
+def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progress, engine):
     """Minimum clearance and its time per criterion for every case, by
-    checkpointed blocks. Returns (arrays, number of blocks resumed, the
-    checkpoint or None)."""
+    checkpointed blocks of consecutive case indices (the same blocks on
+    every engine) run on ``engine``. Returns (arrays, number of blocks
+    resumed, the checkpoint or None)."""
 
     S, n1, n2 = len(scenarios), len(axes[0]["values"]), len(axes[1]["values"])
     total = S * n1 * n2
@@ -281,59 +296,114 @@ def _sweep(evaluator, axes, scenarios, problem, criteria, margin, folder, progre
     arrays = {k: np.full(total, np.nan) for k in names}
     block = block_size(evaluator)
     nblocks = math.ceil(total / block)
+    # what a block needs; its key (the checkpoint's) holds what the results
+    # depend on: not the engine, nor the threads
+    job = {"problem": editable_data(problem), "source": problem.source, "criteria": criteria,
+           "margin": margin, "step": evaluator.step, "block": block, "total": total,
+           "axes": axes, "scenarios": scenarios, "threads": engine.threads}
+    job["key"] = fingerprint(VERSION, problem_data(problem), criteria, margin,
+                             [ax["values"] for ax in axes], [ax["path"] for ax in axes], scenarios,
+                             evaluator.step, block)
+    done = np.zeros(nblocks, dtype=bool)
     ck = None
-    done = 0
     if folder is not None:
-        key = fingerprint(VERSION, problem_data(problem), criteria, margin,
-                          [ax["values"] for ax in axes], [ax["path"] for ax in axes], scenarios,
-                          evaluator.step, block)
-        ck = Checkpoint(Path(folder) / CHECKPOINT_NAME, key,
+        ck = Checkpoint(Path(folder) / CHECKPOINT_NAME, job["key"],
                         check=lambda count, saved: _check_saved(count, saved, names, total, block))
         loaded = ck.load()
         if loaded is not None:
-            done, arrays = loaded
-    resumed = done
-    bar = _progress_bar(total, done * block, progress)
+            _, saved = loaded
+            done = saved.pop("__done__").astype(bool)
+            arrays.update(saved)
+    resumed = int(done.sum())
+    bar = _progress_bar(total, sum(_block_length(b, block, total) for b in range(nblocks) if done[b]),
+                        progress)
+    # envelope.json's batch record (describe(): the last call's symmetry and
+    # event passes) is left as the sweep found it, whichever engine ran it
+    last_call = (evaluator.reduction, evaluator.passes)
+    if engine.kind == "local":
+        _EVALUATORS[job["key"]] = evaluator
     try:
-        for blk in range(done, nblocks):
-            idx = np.arange(blk * block, min(total, (blk + 1) * block))
-            values = _case_values(axes, scenarios, idx)
-            res = evaluator.evaluate(values, progress=bar.update if bar is not None else None)
-            separation: dict = {}  # the least clearances up to the passage (docs/envelope.md)
-            inconclusive(evaluator, evaluator.parameter_matrix(values), res, separation)
-            for c in criteria:
-                m = res.min_clearance[c]
-                col = np.argmin(m, axis=1)
-                rows = np.arange(len(idx))
-                arrays[f"min_{c}"][idx] = separation[c]
-                arrays[f"time_{c}"][idx] = res.min_time[c][rows, col]
-                fb = res.first_below[c]
-                with np.errstate(invalid="ignore"):
-                    arrays[f"first_{c}"][idx] = np.where(np.all(np.isnan(fb), axis=1), np.nan,
-                                                         np.nanmin(np.where(np.isnan(fb), np.inf, fb),
-                                                                   axis=1))
-            done = blk + 1
-            if ck is not None:  # the last block too: kept until the results are saved
-                ck.save(done, arrays)
+        run_blocks(engine, _block_task, job, nblocks,
+                   lambda arrays, b, result: _store_block(arrays, b * block, result),
+                   ck, arrays, done,
+                   progress=None if bar is None else
+                   (lambda b: bar.update(_block_length(b, block, total))))
     finally:
+        _EVALUATORS.pop(job["key"], None)
+        evaluator.reduction, evaluator.passes = last_call
         if bar is not None:
             bar.close()
     return arrays, resumed, ck
 
 
+_EVALUATORS: dict = {}
+"""Job key -> batch evaluator of this process (built once per Dask worker;
+a local sweep's is the envelope's own)."""
+
+
+def _block_task(job: dict, b: int) -> dict:
+    """The results of sweep block ``b`` of a job (a pure function of both):
+    per criterion the least clearance up to the passage, its time in the
+    window and the first time below the margin."""
+    ev = _worker_evaluator(job)
+    idx = np.arange(b * job["block"], min(job["total"], (b + 1) * job["block"]))
+    values = _case_values(job["axes"], job["scenarios"], idx)
+    res = ev.evaluate(values)
+    separation: dict = {}  # the least clearances up to the passage (docs/envelope.md)
+    inconclusive(ev, ev.parameter_matrix(values), res, separation)
+    out = {}
+    for c in job["criteria"]:
+        m = res.min_clearance[c]
+        col = np.argmin(m, axis=1)
+        rows = np.arange(len(idx))
+        out[f"min_{c}"] = separation[c]
+        out[f"time_{c}"] = res.min_time[c][rows, col]
+        fb = res.first_below[c]
+        with np.errstate(invalid="ignore"):
+            out[f"first_{c}"] = np.where(np.all(np.isnan(fb), axis=1), np.nan,
+                                         np.nanmin(np.where(np.isnan(fb), np.inf, fb), axis=1))
+    return out
+
+
+def _worker_evaluator(job: dict) -> BatchEvaluator:
+    ev = _EVALUATORS.get(job["key"])
+    if ev is None:
+        problem = problem_from_dict(job["problem"], source=job["source"])
+        ev = BatchEvaluator(problem, job["criteria"], margin=job["margin"], step=job["step"],
+                            threads=job["threads"], passage=True)
+        _EVALUATORS.clear()  # one job at a time per process
+        _EVALUATORS[job["key"]] = ev
+    return ev
+
+
+def _store_block(arrays: dict, start: int, result: dict) -> None:
+    """Copy a block's results into the sweep's arrays from case ``start`` on."""
+    for key, v in result.items():
+        arrays[key][start:start + len(v)] = v
+
+
+def _block_length(b: int, block: int, total: int) -> int:
+    return max(0, min(total, (b + 1) * block) - b * block)
+
+
 def _check_saved(count: int, saved: dict, names: list, total: int, block: int) -> str | None:
     """Why a checkpoint's arrays do not fit this sweep (None when they do):
-    the same arrays of ``total`` cases, a block count in range, finite
-    clearances and non-negative times in the finished blocks."""
+    the same arrays of ``total`` cases, a done flag per block matching the
+    count, finite clearances and non-negative times in the finished blocks."""
     blocks = math.ceil(total / block)
-    if not 0 <= count <= blocks:
-        return f"a count of {count} finished blocks (the sweep has {blocks})"
-    if set(saved) != set(names):
-        return f"arrays {sorted(saved)}, not the sweep's {sorted(names)}"
-    for name, a in saved.items():
+    done = saved.get("__done__")
+    if done is None or done.shape != (blocks,) or done.dtype != bool:
+        return f"its block flags do not fit the sweep's {blocks} blocks"
+    if not 0 <= count <= blocks or int(done.sum()) != count:
+        return f"a count of {count} finished blocks for {int(done.sum())} flags"
+    arrays = {k: a for k, a in saved.items() if k != "__done__"}
+    if set(arrays) != set(names):
+        return f"arrays {sorted(arrays)}, not the sweep's {sorted(names)}"
+    rows = np.repeat(done, block)[:total]
+    for name, a in arrays.items():
         if a.shape != (total,) or a.dtype != np.float64:
             return f"'{name}' has shape {a.shape} and type {a.dtype}, not ({total},) float64"
-        finished = a[:min(total, count * block)]
+        finished = a[rows]
         if name.startswith("min_") and not np.all(np.isfinite(finished)):
             return f"'{name}' holds NaN or inf in finished blocks"
         if name.startswith("time_") and not np.all(finished >= 0):

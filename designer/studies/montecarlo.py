@@ -52,6 +52,7 @@ from designer.problem import limits
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
+from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, save_document, to_json
 from designer.simulation.run import simulate
 from designer.studies import memory
@@ -393,6 +394,9 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
         doc["criteria_not_sampled"] = {
             c: "no symbolic form for the batch evaluator; evaluated on the worst cases only"
             for c in skipped}
+    reliability = problem.design.reliability if problem.design is not None else None
+    doc["requirements"] = requirements.of_montecarlo(
+        doc, reliability.max_probability if reliability is not None else None)
     worst_doc, files = _worst_cases(problem, job, values, arrays, n_worst)
     doc["worst_cases"] = worst_doc
     return MonteCarloResult(problem, doc, values, arrays, files)
@@ -509,6 +513,8 @@ def print_montecarlo(doc: dict, out: Path) -> None:
     for w in doc["worst_cases"][:3]:
         sim = ", ".join(f"{c} {v:.4f}" for c, v in w["simulated_min_clearance"].items())
         print(f"  worst sample {w['sample']}: {sim} m ({w['outcome']}) -> {w['file']}")
+    for line in requirements.lines(doc.get("requirements") or []):
+        print(line)
     t = doc["timing_s"]
     rate = f"{t['samples_per_s']:.0f} samples/s" if t.get("samples_per_s") else ""
     print(f"  engine {doc['engine']['kind']}, batch step {doc['batch']['max_step_s']:g} s; "

@@ -54,6 +54,7 @@ from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.reliability import contact_criteria
 from designer.problem.schema import Problem
+from designer.results import requirements
 from designer.studies.montecarlo import montecarlo
 
 AIM = 0.5
@@ -130,19 +131,24 @@ def certificate_confidence(confidence: float) -> float:
 
 
 def assess(optimum, requirement, samples: int, seed: int, workers: int | None = None,
-           criteria: list[str] | None = None, confidence: float | None = None) -> Assessment:
+           criteria: list[str] | None = None, confidence: float | None = None,
+           scheduler: str | None = None) -> Assessment:
     """P(contact) of a design (``optimum``, a problem with its values set)
     under its ``[dispersions]``: a failure when one of ``criteria`` (the
     requirement's) falls below its margin, or when the separation is not
     over at the window's end (inconclusive). The bound is at
-    ``confidence`` (the requirement's by default)."""
+    ``confidence`` (the requirement's by default). The Monte Carlo runs
+    in this process, on a local Dask cluster of ``workers`` or on the
+    running one at ``scheduler`` (:func:`designer.studies.montecarlo.montecarlo`):
+    the same samples and result on each."""
     data = editable_data(optimum)
     data = set_path(data, "clearance.criteria", list(criteria or requirement.criteria))
     data = set_path(data, "clearance.margin", float(requirement.margin))
     data.pop("design", None)
     data.pop("scenarios", None)
     problem = problem_from_dict(data, source=optimum.source)
-    run = montecarlo(problem, samples=samples, seed=seed, workers=workers, worst=0, progress=False)
+    run = montecarlo(problem, samples=samples, seed=seed, workers=workers, scheduler=scheduler,
+                     worst=0, progress=False)
     worst = run.arrays["worst"]
     if not np.all(np.isfinite(worst)):
         raise ValueError("the Monte Carlo gave a non-finite clearance; no probability can be certified")
@@ -227,7 +233,7 @@ class ReliableDesign:
 
 
 def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
-                   workers: int | None = None) -> ReliableDesign:
+                   workers: int | None = None, scheduler: str | None = None) -> ReliableDesign:
     """Solve a design problem with ``[design.reliability]``.
 
     Parameters
@@ -237,7 +243,11 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
     verbose, progress
         As :func:`designer.design.solve.solve`.
     workers : int, optional
-        Dask workers of the Monte Carlo runs (default: in this process).
+        The Monte Carlo runs on a local Dask cluster of this many workers
+        (started for each run; default: in this process).
+    scheduler : str, optional
+        The Monte Carlo runs on the running Dask cluster of this scheduler
+        instead. The result does not depend on either.
 
     Returns
     -------
@@ -293,13 +303,14 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
             break
         warm = dict(s["variables"])
         say(f"Monte Carlo of the optimum: {n_loop} samples")
-        a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers, criteria)
+        a = assess(result.optimum, req, n_loop, spec.seed + iteration, workers, criteria,
+                   scheduler=scheduler)
         entry.update(a.describe())
         if a.estimate <= req.max_probability and attempts < MAX_CERTIFICATES:  # the certificate decides
             say(f"certificate {attempts + 1} of at most {MAX_CERTIFICATES}: {n} fresh samples")
             attempts += 1
             cert = assess(result.optimum, req, n, spec.seed + attempts * CERTIFICATE_SEED_OFFSET,
-                          workers, criteria, level)
+                          workers, criteria, level, scheduler=scheduler)
             entry["certificate"] = cert.describe()
             if cert.upper_bound <= req.max_probability:
                 if best is None or s["objective"]["value"] < best[0]:
@@ -371,6 +382,7 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
                   if robust_objective else None},
         "wall_time_s": time.perf_counter() - start,
     }
+    summary["requirements"] = requirements.of_design(summary)  # with the probability's
     return ReliableDesign(result, summary)
 
 

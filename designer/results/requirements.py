@@ -1,0 +1,188 @@
+"""The requirements table an engineer signs: every requirement the problem
+file states, against the value the run achieved (docs/conventions.md §5,
+"requirements").
+
+Each row is a dict with ``name`` (what is required), ``value`` (what the
+run achieved), ``limit`` (the bound), ``unit``, ``margin`` (how far the
+value is on the right side of the limit, in ``unit``; negative when it
+fails), ``pass`` (true, false, or null when the run cannot tell) and
+``where`` (the strap-on, scenario or time that sets the value). A failed
+requirement comes first, then the undecided, then the met. Only what the
+file states is listed: the clearance margin of each criterion (and of the
+design's), the separation's completion, the ``[design.constraints]``
+entries and a reliability requirement's probability of contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+from designer.problem.scenarios import label
+
+ROUNDING = 1e-6
+"""A value this close to its limit (in the limit's unit, relative to limits
+above 1) is on it: it passes. The design verification holds every
+``[design.constraints]`` entry to 1e-6 of its bound (docs/design.md): a
+design on its bound is met, not failed by rounding."""
+
+_CONSTRAINTS = {  # [design.constraints] key -> (name, unit, sense)
+    "final_radial_gap": ("radial gap at the window's end", "m", ">="),
+    "max_final_rate": ("body rate at the window's end", "rad/s", "<="),
+    "max_core_moment": ("peak core moment", "N m", "<="),
+    "min_excursion_deg": ("permissible core excursion", "deg", ">="),
+}
+
+
+def requirement(name: str, value, limit, unit: str, sense: str, where: str | None = None) -> dict:
+    """One row: ``value`` against ``limit`` (``sense`` ">=" or "<=")."""
+    if value is None or limit is None or (isinstance(value, float) and math.isnan(value)):
+        margin, ok = None, None
+    else:
+        margin = float(value - limit) if sense == ">=" else float(limit - value)
+        ok = bool(margin >= -ROUNDING * max(1.0, abs(float(limit))))
+    return {"name": f"{name} {'≥' if sense == '>=' else '≤'} {_number(limit)} {unit}".rstrip(),
+            "value": value, "limit": limit, "unit": unit, "margin": margin, "pass": ok,
+            "where": where}
+
+
+def ordered(rows: list[dict]) -> list[dict]:
+    """Failed first, then undecided, then met (each group in file order)."""
+    rank = {False: 0, None: 1, True: 2}
+    return sorted(rows, key=lambda r: rank[r["pass"]])
+
+
+def of_simulation(summary: dict) -> list[dict]:
+    """A simulation's requirements: each criterion's least clearance of the
+    separating strap-ons over the window against the margin, and the
+    separation complete (docs/conventions.md §3)."""
+    rows = []
+    margin = summary["margin"]
+    for c in summary["criteria"]:
+        values = [(e["min_clearance"].get(c), e["number"], (e.get("min_clearance_time") or {}).get(c))
+                  for e in summary["strapons"] if e["separating"]]
+        values = [v for v in values if v[0] is not None]
+        if not values:
+            rows.append(requirement(f"clearance ({c})", None, margin, "m", ">="))
+            continue
+        least, j, t = min(values, key=lambda v: v[0])
+        rows.append(requirement(f"clearance ({c})", float(least), margin, "m", ">=",
+                                f"strap-on {j}" + (f" at {t:.4f} s" if t is not None else "")))
+    rows.append(_completion(summary.get("outcome"), (summary.get("completion") or {}).get("reason")))
+    return ordered(rows)
+
+
+def _completion(outcome: str | None, reason: str | None = None) -> dict:
+    verdicts: dict[str | None, bool] = {"clear": True, "collision": False, "inconclusive": False}
+    ok = verdicts.get(outcome)
+    return {"name": "separation complete without contact", "value": outcome, "limit": "clear",
+            "unit": "", "margin": None, "pass": ok, "where": reason}
+
+
+def of_design(summary: dict) -> list[dict]:
+    """A design's requirements, from ``design.json``: the tightest
+    re-simulated value of each condition the file states (the design
+    margin of its criteria, each ``[design.constraints]`` entry) over the
+    scenarios and strap-ons, the separation complete in every scenario, and
+    a reliability requirement's certified probability of contact."""
+    rows = []
+    labels = [s.get("label") or label(s.get("values") or {}) for s in summary.get("scenarios") or []]
+    worst: dict = {}
+    for c in summary.get("conditions") or []:
+        name = c["condition"]
+        if name != "clearance_margin" and name not in _CONSTRAINTS:
+            continue  # a condition of the method (window_end), not of the file
+        sense = ">=" if name in ("clearance_margin", "final_radial_gap", "min_excursion_deg") else "<="
+        slack = (c["value"] - c["bound"]) if sense == ">=" else (c["bound"] - c["value"])
+        if name not in worst or slack < worst[name][0]:
+            worst[name] = (slack, c, sense)
+    for name, (_, c, sense) in worst.items():
+        where = ", ".join(x for x in (f"strap-on {c['strapon']}" if c.get("strapon") else None,
+                                      labels[c["scenario"]] if c.get("scenario") is not None
+                                      and c["scenario"] < len(labels) else None) if x)
+        if name == "clearance_margin":
+            title, unit = f"clearance ({', '.join(summary.get('criteria') or [])})", "m"
+        else:
+            title, unit = _CONSTRAINTS[name][0], c.get("unit") or _CONSTRAINTS[name][1]
+            if unit == "relative":
+                unit = _CONSTRAINTS[name][1]
+        rows.append(requirement(title, float(c["value"]), float(c["bound"]), unit, sense, where or None))
+    complete = [s.get("separation_complete_sim") for s in summary.get("scenarios") or []]
+    if complete:
+        bad = [labels[i] for i, ok in enumerate(complete) if ok is False]
+        ok = None if any(v is None for v in complete) else not bad
+        rows.append({"name": "separation complete in every scenario",
+                     "value": f"{sum(v is True for v in complete)} of {len(complete)}",
+                     "limit": f"{len(complete)} of {len(complete)}", "unit": "", "margin": None,
+                     "pass": ok, "where": ", ".join(bad) or None})
+    rel = summary.get("reliability")
+    if rel:
+        cert = rel.get("certificate") or {}
+        conf = rel.get("confidence")  # the loop's: each certificate is at a split share of it
+        rows.append(requirement(f"P(contact) at {100 * conf:.0f} % confidence" if conf else "P(contact)",
+                                cert.get("upper_bound"), rel["max_probability"], "", "<=",
+                                f"{cert.get('failures')} contacts in {cert.get('samples')} fresh samples"
+                                if cert else None))
+        rows[-1]["pass"] = bool(rel.get("certified")) if cert else None
+    return ordered(rows)
+
+
+def of_montecarlo(doc: dict, max_probability: float | None = None) -> list[dict]:
+    """A Monte Carlo run's requirement: P(contact) (the upper end of its
+    95 % interval) against the file's ``max_probability`` when it states
+    one (``[design.reliability]``); without one the row has no limit."""
+    hi = (doc.get("ci95") or [None, None])[1]
+    crit = ", ".join(doc.get("criteria") or [])
+    row = requirement(f"P(contact, {crit}) upper 95 %", hi, max_probability, "", "<=",
+                      f"{doc.get('collisions')} contacts in {doc.get('samples')} samples")
+    if max_probability is None:
+        row["name"] = f"P(contact, {crit}) upper 95 % (no limit stated)"
+    return [row]
+
+
+def of_comparison(doc: dict) -> list[dict]:
+    """Each design's requirements in a comparison: its least clearance of
+    each criterion over its scenarios against its margin, and every
+    scenario's separation complete without contact."""
+    rows = []
+    for d in doc.get("designs") or []:
+        for c in d.get("criteria") or doc.get("criteria") or []:
+            vals = [(s["min_clearance"][c]["value"], s["label"]) for s in d["scenarios"]
+                    if (s.get("min_clearance") or {}).get(c) and s["min_clearance"][c].get("value") is not None]
+            if vals:
+                least, where = min(vals)
+                rows.append(requirement(f"{d['name']}: clearance ({c})", float(least), d["margin"], "m",
+                                        ">=", where))
+        outcomes = [s.get("outcome") for s in d["scenarios"]]
+        bad = [s["label"] for s in d["scenarios"] if s.get("outcome") != "clear"]
+        rows.append({"name": f"{d['name']}: separation complete without contact",
+                     "value": f"{outcomes.count('clear')} of {len(outcomes)} clear",
+                     "limit": f"{len(outcomes)} of {len(outcomes)}", "unit": "", "margin": None,
+                     "pass": not bad, "where": ", ".join(bad) or None})
+    return ordered(rows)
+
+
+def lines(rows: list[dict]) -> list[str]:
+    """The console table: one line per requirement, failed first."""
+    if not rows:
+        return []
+    out = ["  requirements (failed first):"]
+    for r in rows:
+        mark = {True: "PASS", False: "FAIL", None: "----"}[r["pass"]]
+        value = _number(r["value"])
+        margin = "" if r["margin"] is None else f"  margin {_number(r['margin'])} {r['unit']}".rstrip()
+        where = f"  ({r['where']})" if r.get("where") else ""
+        out.append(f"    {mark}  {r['name']}: {value} {r['unit']}".rstrip() + margin + where)
+    return out
+
+
+def _number(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, str):
+        return v
+    v = float(v)
+    return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.3e}"
+
+
+__all__ = ["lines", "of_comparison", "of_design", "of_montecarlo", "of_simulation", "ordered",
+           "requirement"]
