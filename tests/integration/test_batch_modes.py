@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import designer
-from designer.batch.evaluator import BatchEvaluator
+from designer.batch.evaluator import BatchEvaluator, _debounced, _events_converged
 from tests.conftest import variant
 
 N = 3
@@ -90,3 +90,22 @@ def test_asynchronous_springs_agree_with_the_simulator():
                               values={p: float(v[i]) for p, v in values.items()}).summary
         ref = np.array([e["min_clearance"]["zone"] for e in s["strapons"] if e["separating"]])
         assert np.abs(res.min_clearance["zone"][i] - ref).max() <= 1e-4
+
+
+def test_sign_noise_at_a_located_instant_is_no_contact_change():
+    """A ring whose springs all let go at one instant: later passes put
+    segment boundaries on that instant, where δ is zero to rounding, and
+    its sign noise made "on" changes that kept a spring pulling (a six-
+    and a nine-strap-on ring collided by 1.7 m in the batch, 0.1 m clear
+    in the simulator). Changes of one spring within EVENT_TIME_TOL are one
+    change, or none when they return to where they started; the order of
+    simultaneous changes of different springs does not matter."""
+    t = 0.0879806751
+    noisy = [(t, 3, 0, False), (t + 1e-13, 3, 0, True), (t + 2e-13, 3, 0, False),
+             (t, 5, 1, False), (t + 1e-13, 5, 1, True), (t + 3e-13, 5, 1, False), (0.5, 5, 1, True)]
+    assert _debounced(noisy) == [(t, 3, 0, False), (t, 5, 1, False), (0.5, 5, 1, True)]
+    assert _debounced([(t, 2, 0, False), (t + 5e-10, 2, 0, True)]) == []  # back where it was
+    a = [[(t, 1, 0, False), (t + 1e-15, 2, 0, False)]]
+    b = [[(t + 1e-15, 1, 0, False), (t, 2, 0, False)]]  # the same changes, ties in another order
+    assert _events_converged(a, b)
+    assert not _events_converged(a, [[(t, 1, 0, False), (t, 2, 0, True)]])
