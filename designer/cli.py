@@ -21,7 +21,7 @@ from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.scenarios import label
 from designer.problem.units import OBJECTIVE_UNITS
-from designer.results.files import save_document, to_json
+from designer.results.files import remove_stale_report, save_document, to_json
 from designer.version import __version__
 
 
@@ -184,6 +184,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="also Sobol indices of the clearance and of contact from N (Q + 2) "
                          "separations (SALib; N a power of 2)")
 
+    for command in (sim, sol, env, cmp_, mc):
+        command.add_argument("--no-report", action="store_true",
+                             help="write no report.html (a stale one is removed all the same)")
+
     cch = sub.add_parser("cache", help="the compile cache: where it is and its size, or empty it")
     cch.add_argument("action", choices=["info", "clear"])
 
@@ -332,6 +336,19 @@ def _save_and_report(result, document: dict, args, out: Path, printer) -> None:
         printer(document, out)
 
 
+def _write_report(args, out: Path) -> None:
+    """``report.html`` of the results just written to ``out`` (after every
+    file, the animation included), unless ``--no-report``; saving them
+    removed any stale one, so a report never describes other results."""
+    if args.no_report:
+        return
+    import designer
+
+    path = designer.report(out)
+    if not args.json:
+        print(f"  report written to {path}")
+
+
 def _with_multistart(problem, n: int):
     """The problem with ``[design] multistart = n`` (validated like the file)."""
 
@@ -350,6 +367,7 @@ def _solve_reliable(problem, args, out: Path) -> int:
     _save_and_report(result, result.summary, args, out, _print_design)
     if not args.json:
         print("\n".join(reliability_lines(result.summary)))
+    _write_report(args, out)
     s = result.summary
     if s["status"] != "optimal" or not s["verified"] or not s["reliability"]["certified"]:
         last = s["reliability"]["last_upper_bound"]
@@ -370,6 +388,7 @@ def _compare(args) -> int:
     out = _output_folder(args.out, Path("results") / "comparison")
     result = designer.compare(problems, samples=args.samples)
     _save_and_report(result, result.document, args, out, print_comparison)
+    _write_report(args, out)
     return 0
 
 
@@ -398,6 +417,7 @@ def _rare_event(problem, args) -> int:
 
     out = _output_folder(args.out, Path("results") / problem.name)
     doc = rare_event(problem, args.method, seed=args.seed)
+    remove_stale_report(out)  # the page has no rare-event section: no report, and no stale one
     save_document(out, "rare_event.json", doc)
     if args.json:
         sys.stdout.write(to_json(doc))
@@ -455,6 +475,7 @@ def _montecarlo(problem, args) -> int:
             print("\n".join(sensitivity_lines(doc["sensitivity"])))
 
     _save_and_report(result, result.document, args, out, printer)
+    _write_report(args, out)
     return 0
 
 
@@ -484,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
             _save_and_report(result, result.summary, args, out, _print_simulation)
             if args.animate:
                 _animate(result, out)
+            _write_report(args, out)
             return 0
         if args.command == "solve":
             if problem.design is not None and problem.design.reliability is not None:
@@ -494,6 +516,7 @@ def main(argv: list[str] | None = None) -> int:
                                     scheduler=args.scheduler,
                                     progress=None if args.no_progress else _stage_printer())
             _save_and_report(result, result.summary, args, out, _print_design)
+            _write_report(args, out)
             if result.summary["status"] != "optimal" or not result.summary["verified"]:
                 print(f"error: the design is {result.summary['status']} and "
                       f"{'verified' if result.summary['verified'] else 'not verified'}; "
@@ -509,6 +532,7 @@ def main(argv: list[str] | None = None) -> int:
                 sys.stdout.write(result.json())
             else:
                 _print_envelope(result.document, out)
+            _write_report(args, out)
             return 0
         if args.command == "montecarlo":
             return _montecarlo(problem, args)

@@ -205,6 +205,7 @@ def test_every_kind_in_one_folder(tmp_path, copy, results):
     """A simulation folder that also holds a Monte Carlo run (with a figure
     of its own and a worst case) and a comparison."""
     folder = copy("config-a-example1-case1", tmp_path / "mixed")
+    (folder / "report.html").unlink()  # the simulation's own, written by the command
     (folder / "montecarlo.json").write_text(json.dumps(MONTECARLO))
     (folder / "worst").mkdir()
     shutil.copy(PROBLEMS / "config-a-thruster-design.toml",
