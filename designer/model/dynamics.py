@@ -23,6 +23,10 @@ State (all in SI units):
   ``q_j`` the quaternion of B_j relative to S_j, ``w_j`` body rates in B_j
   [rad/s].
 
+* with ``[core.control]``, the core's control loop after the strap-ons
+  (:mod:`designer.model.control`): its attitude is then integrated, not
+  prescribed.
+
 Newton's law is integrated in the C frame, which is the paper's Eq. 1
 (written in body axes, with the ε v ω term) rotated into C. Eq. 2 (Euler)
 is integrated in body axes. A strap-on not yet released is not integrated:
@@ -38,7 +42,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from designer.model import forces, geometry
+from designer.model import control, forces, geometry
 from designer.model.rotations import (
     angles_321,
     quat_constant_rate,
@@ -49,12 +53,14 @@ from designer.model.rotations import (
     rot_x,
 )
 from designer.model.state import (
+    CONTROL_STATES,
     CORE_STATES,
     POSITION,
     QUATERNION,
     RATES,
     STRAPON_STATES,
     VELOCITY,
+    control_block,
     strapon_block,
     within,
 )
@@ -167,7 +173,8 @@ class SeparationModel:
         table = problem.core.attitude_table
         self.n_table = len(table.time) if table is not None else 0
         self.modes = ModeLayout(self.n, len(self.springs), len(self.thrusters), self.n_table)
-        self.nx = CORE_STATES + STRAPON_STATES * self.n
+        self.control = problem.core.control
+        self.nx = CORE_STATES + STRAPON_STATES * self.n + (CONTROL_STATES if self.control else 0)
 
         values = numeric_leaves(problem_data(problem))
         self.paths = list(values)
@@ -222,6 +229,10 @@ class SeparationModel:
         """Strap-on j's body rates [rad/s] in the state."""
         return within(strapon_block(j), RATES)
 
+    def control_slice(self) -> slice:
+        """The core control loop's block in the state (with ``[core.control]``)."""
+        return control_block(self.n)
+
     def azimuth(self, j: int):
         return geometry.strapon_azimuth(self.par("strapons.azimuth_deg") * DEG, self.n, j)
 
@@ -231,10 +242,28 @@ class SeparationModel:
             self.par("strapons.radius"), self.par("strapons.height"), self.azimuth(j))
 
     # ------------------------------------------------------------------
-    # core attitude (prescribed, Eq. 3)
+    # core attitude (prescribed, Eq. 3, or closed-loop)
 
-    def core_attitude(self, t, mode):
-        """Quaternion ``q_CB0`` and body rates [rad/s] of the core at ``t``."""
+    def core_attitude(self, x, t, mode):
+        """Quaternion ``q_CB0`` and body rates [rad/s] of the core at ``t``:
+        the prescribed ones (ideal control), or the control loop's states."""
+        if self.control is None:
+            return self.core_reference(t, mode)
+        q, _, w = control.attitude(x[self.control_slice()], self._reference_rates_at_start())
+        return q, w
+
+    def _reference_rates_at_start(self):
+        """The reference's body rates at t = 0 [rad/s]."""
+        if self.n_table == 0:
+            return self.vec("core.rates")
+        slope = (self.vec("core.attitude_table.angles_deg.1") - self.vec("core.attitude_table.angles_deg.0")) \
+            * DEG / (self.par("core.attitude_table.time.1") - self.par("core.attitude_table.time.0"))
+        return rates_from_321(self.vec("core.attitude_table.angles_deg.0") * DEG, slope)
+
+    def core_reference(self, t, mode):
+        """The prescribed quaternion ``q_CB0`` and body rates [rad/s] at ``t``
+        (``core.rates`` or ``core.attitude_table``; the control loop's
+        reference)."""
         if self.n_table == 0:
             w = self.vec("core.rates")
             return quat_constant_rate(w, t), w
@@ -255,7 +284,7 @@ class SeparationModel:
 
     def attached_state(self, x, t, mode, j: int):
         """State of strap-on j riding rigidly with the core (13-vector)."""
-        q0, w0 = self.core_attitude(t, mode)
+        q0, w0 = self.core_attitude(x, t, mode)
         R0 = quat_to_matrix(q0)
         r0 = self.initial_offset(j)
         R_CS = rot_x(self.azimuth(j))
@@ -272,11 +301,13 @@ class SeparationModel:
         for j in range(1, self.n + 1):
             rel = mode[self.modes.released(j)]
             parts.append(rel * x[self.strapon_slice(j)] + (1 - rel) * self.attached_state(x, t, mode, j))
+        if self.control is not None:
+            parts.append(x[self.control_slice()])
         return ca.vertcat(*parts)
 
     def bodies(self, xe, t, mode) -> list[Body]:
         """Kinematics of the core and every strap-on from an effective state."""
-        q0, w0 = self.core_attitude(t, mode)
+        q0, w0 = self.core_attitude(xe, t, mode)
         out = [Body(xe[POSITION], xe[VELOCITY], quat_to_matrix(q0), w0, q0)]
         for j in range(1, self.n + 1):
             s = xe[self.strapon_slice(j)]
@@ -383,7 +414,52 @@ class SeparationModel:
             rel = mode[self.modes.released(j)]
             parts.append(rel * ca.vertcat(b.v, F_c / m, quat_derivative(b.q, w), w_dot))
         core_dot = ca.vertcat(core.v, F_core / self.par("core.mass"))
+        if self.control is not None:
+            parts.append(self._control_derivative(xe, t, mode, bodies, springs))
         return ca.vertcat(core_dot, *parts)
+
+    # ------------------------------------------------------------------
+    # the core's control loop (designer.model.control)
+
+    def _control_parameters(self) -> dict:
+        """The loop's gains, limits and lag as symbols."""
+        c = self.control
+        inertia = self.vec("core.inertia")
+        base = "core.control"
+        if c.modal:
+            kp, kd = control.gains(inertia, None, None, self.vec(f"{base}.bandwidth_rad_s"),
+                                   self.vec(f"{base}.damping_ratio"))
+        else:
+            kp, kd = self.vec(f"{base}.kp"), self.vec(f"{base}.kd")
+        return {"kp": kp, "kd": kd, "ki": self.vec(f"{base}.ki"), "inertia": inertia,
+                "u_max": None if c.max_moment is None else self.vec(f"{base}.max_moment"),
+                "tau": self.par(f"{base}.actuator_time_constant"),
+                "disturbance": self.vec(f"{base}.disturbance_moment")}
+
+    def _control_law(self, xe, t, mode, bodies):
+        """(e, ė, φ, u, sat(u), M applied) of the loop at an effective state."""
+        c = self._control_parameters()
+        block = xe[self.control_slice()]
+        q_ref, w_ref = self.core_reference(t, mode)
+        e, rate, angle = control.errors(bodies[0].R, bodies[0].w, quat_to_matrix(q_ref), w_ref)
+        u = control.command(c["kp"], c["kd"], c["ki"], e, rate, block[10:13])
+        u_sat = control.saturate(u, c["u_max"])
+        return e, rate, angle, u, u_sat, control.applied_moment(block[7:10], u_sat, c["tau"])
+
+    def _control_derivative(self, xe, t, mode, bodies, springs):
+        c = self._control_parameters()
+        block = xe[self.control_slice()]
+        e, _, _, _, u_sat, _ = self._control_law(xe, t, mode, bodies)
+        _, M_mech = self._core_reaction(bodies, springs)
+        return control.block_derivative(block[0:4], bodies[0].w, block[7:10], e, u_sat, c["tau"],
+                                        c["inertia"], M_mech + c["disturbance"])
+
+    def control_outputs(self, xe, t, mode):
+        """The loop's row (:data:`designer.model.control.OUTPUTS`): e [rad],
+        ė [rad/s], applied moment [N m], command [N m], φ [rad], |ė| [rad/s]."""
+        bodies = self.bodies(xe, t, mode)
+        e, rate, angle, u, _, M = self._control_law(xe, t, mode, bodies)
+        return ca.vertcat(e, rate, M, u, angle, ca.norm_2(rate))
 
     def release(self, x, t, mode, j: int, impulsive):
         """State right after strap-on j is released at ``t``.
@@ -430,15 +506,20 @@ class SeparationModel:
         """Mechanism reaction on the core in core body axes: force [N]
         (Eq. 14a) and moment about its centre of mass [N m] (Eq. 14b)."""
         bodies = self.bodies(xe, t, mode)
+        return ca.vertcat(*self._core_reaction(bodies, self.spring_forces(bodies, mode)))
+
+    def _core_reaction(self, bodies, springs):
+        """The springs' force [N] and moment about the centre of mass [N m]
+        on the core, core body axes (Eqs. 14a, 14b)."""
         R0 = bodies[0].R
         F = ca.SX.zeros(3)
         M = ca.SX.zeros(3)
-        for (j, k), (_, S, nu) in self.spring_forces(bodies, mode).items():
+        for (j, k), (_, S, nu) in springs.items():
             e_j = ca.mtimes(rot_x(self.azimuth(j)), self.vec(f"mechanism.springs.{k}.core_point"))
             Fk = -S * ca.mtimes(R0.T, nu)
             F = F + Fk
             M = M + ca.cross(e_j, Fk)
-        return ca.vertcat(F, M)
+        return F, M
 
     # ------------------------------------------------------------------
 
@@ -459,6 +540,8 @@ class SeparationModel:
             "disturbance": ca.Function("disturbance", [x, t, p, mode], [self.disturbance(xe, t, mode)]),
             "poses": ca.Function("poses", [x, t, p, mode], [self.poses(xe, t, mode)]),
         }
+        if self.control is not None:
+            fns["control"] = ca.Function("control", [x, t, p, mode], [self.control_outputs(xe, t, mode)])
         for j in self.separating:
             fns[f"release_{j}"] = ca.Function(
                 f"release_{j}", [x, t, p, mode, impulsive], [self.release(x, t, mode, j, impulsive)])
@@ -466,11 +549,14 @@ class SeparationModel:
 
     def initial_state(self) -> np.ndarray:
         """State at t = 0 before any release: the core at the origin at rest
-        relative to C; strap-on entries are filled at release."""
+        relative to C (and on its reference attitude, with a control loop);
+        strap-on entries are filled at release."""
         x0 = self.__dict__.get("_initial_state")
         if x0 is None:
             x0 = np.zeros(self.nx)
             for j in range(1, self.n + 1):
                 x0[self.strapon_slice(j).start + 6] = 1.0  # identity quaternion
+            if self.control is not None:  # on its reference (identity at t = 0), trimmed
+                x0[self.control_slice().start] = 1.0
             self.__dict__["_initial_state"] = x0
         return x0.copy()

@@ -82,6 +82,8 @@ def whole_ring(model, P: np.ndarray) -> Reduction:
         return Reduction(False, "not every strap-on separates")
     if model.n_table:
         return Reduction(False, "the core follows an attitude table")
+    if getattr(model, "control", None) is not None:
+        return Reduction(False, "the core's attitude is closed-loop ([core.control])")
     rates = [model.index[f"core.rates.{i}"] for i in range(3)]
     if np.any(P[:, rates] != 0.0):
         return Reduction(False, "the core rotates (core.rates != 0)")
@@ -148,8 +150,8 @@ def _reflection(psi: float) -> np.ndarray:
 def orbits(model, p_values) -> dict[int, Image]:
     """Each strap-on j (1-based) as the :class:`Image` of a representative.
 
-    With the core rotating (rates or an attitude table) the core turns the
-    ring with it and no symmetry holds: every strap-on is its own. Otherwise
+    With the core rotating (rates, an attitude table, or a control loop
+    that lets it turn) the core turns the ring with it and no symmetry holds: every strap-on is its own. Otherwise
     the turns of :func:`ring_turns` give the orbits (the lowest-numbered
     strap-on of each represents it); without any, a mirror plane through
     X_C1 that maps every strap-on onto one with the same own values and role
@@ -161,7 +163,7 @@ def orbits(model, p_values) -> dict[int, Image]:
     n = model.n
     own = {j: Image.itself(j) for j in range(1, n + 1)}
     rates = [p_values[model.index[f"core.rates.{i}"]] for i in range(3)]
-    if any(rates) or model.n_table:
+    if any(rates) or model.n_table or getattr(model, "control", None) is not None:
         return own
     turns = ring_turns(model, p_values)
     out: dict[int, Image] = {}
@@ -273,11 +275,13 @@ def phase_reduction(model, orbit: dict[int, Image], mode, x_attached) -> StateRe
     alike = all(np.array_equal(mode[L.of_strapon(j)], mode[L.of_strapon(im.r)]) for j, im in orbit.items())
     source = {j: (orbit[j] if alike else Image.itself(j)) for j in released}
     kept_blocks = sorted({im.r for im in source.values()})
-    kept = list(range(CORE_STATES)) + [i for r in kept_blocks for i in range(model.nx)[strapon_block(r)]]
+    # the core's states, and its control loop's when it has one (after the strap-ons)
+    core = list(range(CORE_STATES)) + list(range(CORE_STATES + STRAPON_STATES * model.n, model.nx))
+    kept = sorted(core + [i for r in kept_blocks for i in range(model.nx)[strapon_block(r)]])
     column = {i: k for k, i in enumerate(kept)}
     E = np.zeros((model.nx, len(kept)))
     c = np.zeros(model.nx)
-    for i in range(CORE_STATES):
+    for i in core:
         E[i, column[i]] = 1.0
     for j in range(1, model.n + 1):
         block = strapon_block(j)

@@ -43,6 +43,10 @@ RATE = Limit(10.0, "rad/s", "about 570 deg/s; a vehicle tumbling faster has fail
 SPEED = Limit(1000.0, "m/s", "separation mechanisms give a few m/s")
 ANGLE = Limit(360.0, "deg", "one turn")
 FACTOR = Limit(100.0, "", "a dispersion factor is near 1")
+GAIN = Limit(1e14, "N m/rad", "an attitude gain: inertia 1e10 kg m^2 at 100 rad/s; also bounds the "
+             "rate gain (N m s/rad) and the integral gain (N m/(rad s))")
+FREQUENCY = Limit(200.0, "rad/s", "an attitude loop's bandwidth is a few rad/s; beyond 200 the "
+                  "integrator's steps follow the loop, not the separation")
 SCALE = Limit(1e12, "", "a design variable's typical magnitude, in its key's unit: beyond every "
               "limit above")
 

@@ -84,6 +84,8 @@ Angle = Annotated[Real, _within(limits.ANGLE, symmetric=True)]  # deg
 Rate = Annotated[Real, _within(limits.RATE, symmetric=True)]  # rad/s
 Speed = Annotated[Real, _within(limits.SPEED, symmetric=True)]  # m/s
 Factor = Annotated[NonNegative, _within(limits.FACTOR)]
+Gain = Annotated[NonNegative, _within(limits.GAIN)]  # N m/rad, N m s/rad, N m/(rad s)
+Frequency = Annotated[Positive, _within(limits.FREQUENCY)]  # rad/s
 PositiveFactor = Annotated[Positive, _within(limits.FACTOR)]
 InertiaComponent = Annotated[Positive, _within(limits.INERTIA, limits.SMALLEST_INERTIA)]  # kg m^2
 Criterion = Literal["zone", "tips", "projection", "distance"]
@@ -107,6 +109,10 @@ Inertia = Annotated[list[InertiaComponent], Field(min_length=3, max_length=3)]  
 Angles = Annotated[list[Angle], Field(min_length=3, max_length=3)]  # deg
 Rates = Annotated[list[Rate], Field(min_length=3, max_length=3)]  # rad/s
 Velocity = Annotated[list[Speed], Field(min_length=3, max_length=3)]  # m/s
+Gains = Annotated[list[Gain], Field(min_length=3, max_length=3)]
+Frequencies = Annotated[list[Frequency], Field(min_length=3, max_length=3)]  # rad/s
+Factors = Annotated[list[Factor], Field(min_length=3, max_length=3)]
+Moments = Annotated[list[Moment], Field(min_length=3, max_length=3)]  # N m
 
 
 class StrictModel(BaseModel):

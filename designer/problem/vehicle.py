@@ -18,11 +18,16 @@ from designer.problem.types import (
     Distance,
     Duration,
     Factor,
+    Factors,
     Force,
+    Frequencies,
+    Gains,
     Inertia,
     Length,
     LengthOrInf,
     Mass,
+    Moment,
+    Moments,
     Point,
     PositiveFactor,
     Rates,
@@ -84,6 +89,51 @@ class AttitudeTable(StrictModel):
     angles_deg: list[Angles] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
 
 
+class CoreControl(StrictModel):
+    """``[core.control]``: the core's attitude under its control system
+    (docs/conventions.md, "The core's control loop").
+
+    Per core body axis i: the commanded moment is
+    ``-(kp_i e_i + kd_i ė_i + ki_i ∫e_i)``, saturated at ``max_moment_i``
+    and applied through a first-order lag of ``actuator_time_constant``.
+    Gains are given directly (``kp``, ``kd``) or as a bandwidth ω_n and
+    damping ratio ζ (``kp = I ω_n²``, ``kd = 2 ζ ω_n I``, I the core's
+    inertia about that axis).
+    """
+
+    kp: Gains | None = None                       # N m/rad
+    kd: Gains | None = None                       # N m s/rad
+    ki: Gains = [0.0, 0.0, 0.0]                   # N m/(rad s)
+    bandwidth_rad_s: Frequencies | None = None    # rad/s
+    damping_ratio: Factors | None = None
+    max_moment: Annotated[list[Annotated[Moment, Field(gt=0)]],
+                          Field(min_length=3, max_length=3)] | None = None  # N m; absent: unsaturated
+    actuator_time_constant: Time = 0.0            # s; 0: no lag
+    disturbance_moment: Moments = [0.0, 0.0, 0.0]  # N m, core body axes, from t = 0
+
+    @model_validator(mode="after")
+    def _one_gain_form(self) -> "CoreControl":
+        direct = (self.kp is not None, self.kd is not None)
+        modal = (self.bandwidth_rad_s is not None, self.damping_ratio is not None)
+        if any(direct) and any(modal):
+            raise ValueError("give the gains either as kp and kd or as bandwidth_rad_s and "
+                             "damping_ratio, not both")
+        if direct.count(True) == 1 or modal.count(True) == 1:
+            missing = ("kd" if direct[0] else "kp") if any(direct) else \
+                ("damping_ratio" if modal[0] else "bandwidth_rad_s")
+            raise ValueError(f"'{missing}' is missing: the gains are kp with kd, or "
+                             "bandwidth_rad_s with damping_ratio")
+        if not any(direct) and not any(modal):
+            raise ValueError("needs gains: kp and kd [N m/rad, N m s/rad], or bandwidth_rad_s "
+                             "and damping_ratio")
+        return self
+
+    @property
+    def modal(self) -> bool:
+        """The gains are given as bandwidth and damping ratio."""
+        return self.bandwidth_rad_s is not None
+
+
 class Core(StrictModel):
     """``[core]``: the core with everything that stays on it (body 0)."""
 
@@ -95,6 +145,7 @@ class Core(StrictModel):
     thrust: SignedForce = 0.0
     rates: Rates = [0.0, 0.0, 0.0]
     attitude_table: AttitudeTable | None = None
+    control: CoreControl | None = None  # absent: ideal control (the attitude prescribed)
 
 
 class StraponThrust(StrictModel):

@@ -18,7 +18,7 @@ from designer.problem.load import as_problem, with_values
 from designer.problem.schema import Problem
 from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json, trajectory_csv
-from designer.simulation import completion
+from designer.simulation import completion, core_control
 from designer.simulation.metrics import disturbance_summary
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
@@ -276,6 +276,8 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float,
     summary["core"].update(entries["core"])
     for entry in strapons:
         entry.update(entries["strapons"][entry["number"]])
+    if model.control is not None:
+        summary["core"]["control"] = core_control.summary(traj, nodes, exc["min"])
     summary["requirements"] = requirements.of_simulation(summary)
     boundary = None
     if "zone" in clearances:

@@ -190,7 +190,8 @@ class _LoadedModel(SeparationModel):
         super().__init__(problem)
 
     def _build(self) -> dict:
-        own = ("rhs", "effective", "deflection", "spring_force", "outputs", "disturbance", "poses")
+        own = ("rhs", "effective", "deflection", "spring_force", "outputs", "disturbance", "poses",
+               "control")
         return {k: f for k, f in self._loaded.items() if k in own or k.startswith("release_")}
 
 
