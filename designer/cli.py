@@ -21,7 +21,9 @@ from designer.problem.load import problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.scenarios import label
 from designer.problem.units import OBJECTIVE_UNITS
+from designer.problem.units import unit as unit_of
 from designer.results.files import remove_stale_report, save_document, to_json
+from designer.results.numbers import number, plain
 from designer.version import __version__
 
 
@@ -212,10 +214,13 @@ def _print_envelope(doc: dict, out: Path) -> None:
         print(f"  specification: {spec.get('status')}")
     else:
         box, ell = spec["box"], spec["ellipse"]
+        units = [_unit(ax["path"]) for ax in axes]
         for k, ax in enumerate(axes):
-            print(f"  box: {ax['path']} = {box['center'][k]:.6g} +/- {box['half_width'][k]:.4g}")
-        print(f"  ellipse: centre ({ell['center'][0]:.6g}, {ell['center'][1]:.6g}), "
-              f"half-extent +/- {ell['half_extent'][0]:.4g}, +/- {ell['half_extent'][1]:.4g}")
+            print(f"  box: {ax['path']} = {number(box['center'][k], units[k], '.6g')} "
+                  f"+/- {number(box['half_width'][k], units[k])}")
+        print(f"  ellipse: centre ({number(ell['center'][0], units[0], '.6g')}, "
+              f"{number(ell['center'][1], units[1], '.6g')}), half-extent "
+              f"+/- {number(ell['half_extent'][0], units[0])}, +/- {number(ell['half_extent'][1], units[1])}")
         for name in ("box", "ellipse"):
             v = spec["verification"][name]
             print(f"  {name} {'VERIFIED' if v['verified'] else 'NOT VERIFIED'}: worst clearance "
@@ -241,25 +246,26 @@ def _stage_printer():
 
 
 def _print_design(summary: dict, out: Path) -> None:
+    """``designer solve``'s summary: every number with its unit, below its
+    noise as 0 (docs/conventions.md §5)."""
     obj = summary["objective"]
     print(f"{summary['problem']}: {summary['status'].upper()}, "
           f"{'verified' if summary['verified'] else 'NOT VERIFIED'} by simulation")
     sim = obj.get("value_sim")
     unit = OBJECTIVE_UNITS.get(obj["name"], "")
-    resim = f" (re-simulated {sim:.6g} {unit})" if sim is not None else ""
-    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {obj['value']:.6g} {unit}{resim}")
+    resim = f" (re-simulated {number(sim, unit, '.6g')})" if sim is not None else ""
+    print(f"  objective {obj['name']} ({obj['scenario']} scenario) = {number(obj['value'], unit, '.6g')}{resim}")
     for path, value in summary["variables"].items():
         lo, hi = summary["bounds"][path]
         side = summary["sensitivity"]["bounds"][path]["active"]
-        print(f"  {path:<40} {value:>12.6g}   [{lo:g}, {hi:g}]" + (f"  at {side} bound" if side else ""))
+        u = _unit(path)
+        print(f"  {path:<40} {plain(value, u, '.6g'):>12} {u:<6} [{lo:g}, {hi:g}]"
+              + (f"  at {side} bound" if side else ""))
     from designer.design.report import lines  # the certificate and what binds
 
     for line in lines(summary):
         print(line)
-    per_margin = summary["sensitivity"]["objective_per_margin"]
-    print(f"  margin {summary['margin']:g} m; d(objective)/d(margin) = "
-          + (f"{per_margin:.4g}" if per_margin is not None else
-             "not known (a design of the simulator's polish: no NLP multipliers)"))
+    print(f"  margin {summary['margin']:g} m; d(objective)/d(margin) = {_per_margin(summary, unit)}")
     for sc in summary["scenarios"]:
         nlp = ", ".join(f"{k} {v:.4f}" for k, v in sc["min_clearance_nlp"].items())
         sim = ", ".join(f"{k} {v:.4f}" for k, v in sc.get("min_clearance_sim", {}).items())
@@ -275,6 +281,28 @@ def _print_design(summary: dict, out: Path) -> None:
           f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
     _print_requirements(summary)
     print(f"  written to {out}/")
+
+
+def _unit(path: str) -> str:
+    """The unit of a key path ("" for a factor or a path of no field)."""
+    try:
+        return unit_of(path)
+    except KeyError:
+        return ""
+
+
+def _per_margin(summary: dict, objective_unit: str) -> str:
+    """d(objective)/d(margin) with its unit; 0 when no clearance condition
+    binds (an inactive condition's multiplier is the interior point's
+    residue, not a sensitivity: docs/conventions.md §5)."""
+    per_margin = summary["sensitivity"]["objective_per_margin"]
+    if per_margin is None:
+        return "not known (a design of the simulator's polish: no NLP multipliers)"
+    unit = f"{objective_unit} per m".strip()
+    margins = [c for c in summary.get("conditions") or [] if c["condition"] == "clearance_margin"]
+    if margins and not any(c["active"] for c in margins):
+        return f"0 {unit} (no clearance condition binds)"
+    return f"{per_margin:.4g} {unit}"
 
 
 def _print_simulation(summary: dict, out: Path) -> None:

@@ -98,11 +98,12 @@ def lines(summary: dict) -> list[str]:
             out.append(f"  optimality: certified on the simulator (best improvement found "
                        f"{opt['best_improvement_found']:.3%} <= {opt['threshold']:.1%}, "
                        f"{opt['evaluations']} simulations)")
+            unit = OBJECTIVE_UNITS.get(str((summary.get("objective") or {}).get("name")), "")
             for flat in opt.get("flat_directions") or []:
                 step = ", ".join(f"{name} {v:+.4g}" for name, v in flat["direction"].items() if v)
+                within = f"{max(abs(x) for x in flat['objective_change']):.1e} {unit}".rstrip()
                 out.append(f"  NOT UNIQUE: the objective and the active conditions are flat along "
-                           f"({step}) per scaled unit (objective within "
-                           f"{max(abs(x) for x in flat['objective_change']):.1e} over "
+                           f"({step}) per scaled unit (objective within {within} over "
                            f"+/-{flat['step_scaled']:g}); this design is one of a family")
         elif opt.get("best_improvement_found") is not None:
             out.append(f"  optimality: NOT certified: the simulator found a design "

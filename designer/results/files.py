@@ -3,8 +3,8 @@ renamed, so a folder never holds a half-written result."""
 
 from __future__ import annotations
 
-import json
 import copy
+import json
 import math
 import os
 import tempfile

@@ -18,12 +18,12 @@ from __future__ import annotations
 import math
 
 from designer.problem.scenarios import label
+from designer.results.numbers import ROUNDING, denoise, denoise_margin
 
-ROUNDING = 1e-6
-"""A value this close to its limit (in the limit's unit, relative to limits
-above 1) is on it: it passes. The design verification holds every
-``[design.constraints]`` entry to 1e-6 of its bound (docs/design.md): a
-design on its bound is met, not failed by rounding."""
+# A value within ROUNDING of its limit (relative, above 1) is on it: it
+# passes, and its margin prints as 0. The design verification holds every
+# [design.constraints] entry to 1e-6 of its bound (docs/design.md): a design
+# on its bound is met, not failed by rounding.
 
 _CONSTRAINTS = {  # [design.constraints] key -> (name, unit, sense)
     "final_radial_gap": ("radial gap at the window's end", "m", ">="),
@@ -168,19 +168,28 @@ def lines(rows: list[dict]) -> list[str]:
     out = ["  requirements (failed first):"]
     for r in rows:
         mark = {True: "PASS", False: "FAIL", None: "----"}[r["pass"]]
-        value = _number(r["value"])
-        margin = "" if r["margin"] is None else f"  margin {_number(r['margin'])} {r['unit']}".rstrip()
+        value = _number(r["value"], r["unit"])
+        margin = "" if r["margin"] is None else \
+            f"  margin {_number(_margin(r), r['unit'])} {r['unit']}".rstrip()
         where = f"  ({r['where']})" if r.get("where") else ""
         out.append(f"    {mark}  {r['name']}: {value} {r['unit']}".rstrip() + margin + where)
     return out
 
 
-def _number(v) -> str:
+def _margin(row: dict) -> float:
+    """A row's margin as printed: 0 within :data:`ROUNDING` of the limit."""
+    limit = row["limit"] if isinstance(row["limit"], (int, float)) else 0.0
+    return denoise_margin(row["margin"], limit)
+
+
+def _number(v, unit: str = "") -> str:
+    """A number as the table prints it, below its unit's noise as 0
+    (:func:`designer.results.numbers.denoise`)."""
     if v is None:
         return "n/a"
     if isinstance(v, str):
         return v
-    v = float(v)
+    v = denoise(v, unit)
     return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.3e}"
 
 

@@ -36,12 +36,15 @@ from pathlib import Path
 
 import numpy as np
 
+from designer.errors import ProblemError
 from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.problem.load import as_problem
 from designer.problem.schema import Problem
 from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json
+from designer.results.labels import short_label
+from designer.results.numbers import plain
 from designer.simulation.metrics import black_box_impulse, moment_rms, spring_energy, thruster_impulse
 from designer.simulation.run import simulate
 from designer.studies.montecarlo import montecarlo
@@ -151,18 +154,19 @@ def compare(problems: list[Problem], *, samples: int | None = None) -> Compariso
     -------
     ComparisonResult
         ``document["designs"][i]`` holds ``name`` (the problem name, made
-        unique with ``[k]``), ``file``, ``mechanism``, ``criteria``,
-        ``margin`` [m], ``scenarios`` (one entry per scenario, see
-        :func:`scenario_entry`) and ``robustness`` (:func:`robustness`).
+        unique by its file, :func:`design_names`), ``file``,
+        ``mechanism``, ``criteria``, ``margin`` [m], ``scenarios`` (one
+        entry per scenario, see :func:`scenario_entry`) and
+        ``robustness`` (:func:`robustness`).
 
     Raises
     ------
-    ValueError
-        No design given.
+    ProblemError
+        No design given, or a file that is not a valid problem.
     """
     problems = [as_problem(p) for p in problems]
     if not problems:
-        raise ValueError("compare needs at least one design")
+        raise ProblemError("", "compare needs at least one design (a problem file or a design.toml)")
     criteria = list(dict.fromkeys(c for p in problems for c in p.clearance.criteria))
     designs, runs = [], []
     for problem, name in zip(problems, design_names(problems)):
@@ -198,13 +202,34 @@ def probability_text(design: dict) -> str | None:
 
 
 def design_names(problems: list) -> list[str]:
-    """Problem names, a repeated one numbered ``name [2]``, ``name [3]``..."""
-    seen: dict[str, int] = {}
+    """Problem names; a name given by several files is followed by the
+    shortest end of each file's path that tells them apart, unless that is
+    the name's own file (``config-a-thruster-design (design.toml)`` beside
+    ``config-a-thruster-design`` of ``config-a-thruster-design.toml``), and
+    the same file given twice is numbered ``name [2]``."""
     names = []
     for p in problems:
-        seen[p.name] = seen.get(p.name, 0) + 1
-        names.append(p.name if seen[p.name] == 1 else f"{p.name} [{seen[p.name]}]")
+        twins = [q for q in problems if q.name == p.name]
+        tail = _file_tail(p, twins) if len(twins) > 1 else f"{p.name}.toml"
+        names.append(p.name if tail == f"{p.name}.toml" else f"{p.name} ({tail})")
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        seen[name] = seen.get(name, 0) + 1
+        if seen[name] > 1:
+            names[i] = f"{name} [{seen[name]}]"
     return names
+
+
+def _file_tail(problem, twins: list) -> str:
+    """The fewest last parts of ``problem``'s file path that no other file
+    of ``twins`` ends with (the whole path when none does)."""
+    parts = Path(str(problem.source)).parts
+    others = [o for o in (Path(str(q.source)).parts for q in twins) if o != parts]
+    for k in range(1, len(parts) + 1):
+        tail = parts[-k:]
+        if all(o[-k:] != tail for o in others):
+            return str(Path(*tail))
+    return str(Path(*parts)) if parts else str(problem.source)
 
 def design_entry(problem, name: str, criteria: list[str]) -> tuple[dict, list[Run]]:
     """One design simulated in each of its scenarios.
@@ -554,27 +579,44 @@ def comparison_markdown(document: dict) -> str:
     return "\n".join(lines) + "\n"
 
 def print_comparison(document: dict, out: Path) -> None:
-    """The comparison on the terminal, then where it was written."""
-    crit = document["criteria"]
-    runs = sum(len(d["scenarios"]) for d in document["designs"])
-    print(f"comparison of {len(document['designs'])} designs, {runs} runs "
-          f"(minimum clearance in m per criterion; core moment in N m)")
-    head = (f"  {'design':<28} {'scenario':<26} {'outcome':<12}"
-            + "".join(f" {c[:10]:>10}" for c in crit)
-            + f" {'peak M':>10} {'RMS M':>10} {'impulse':>10} {'energy':>10}")
-    print(head + "   (impulse N s, energy J)")
-    for row in table_rows(document):
-        cells = "".join(f" {_num(row[f'min_clearance_{c}_m'], '.4f'):>10}" for c in crit)
-        print(f"  {row['design'][:28]:<28} {row['scenario'][:26]:<26} {row['outcome']:<12}{cells}"
-              f" {_num(row['core_moment_peak_Nm'], '.4g'):>10}"
-              f" {_num(row['core_moment_rms_Nm'], '.4g'):>10}"
-              f" {_num(row['impulse_Ns'], '.6g'):>10} {_num(row['spring_energy_J'], '.6g'):>10}")
-    for d in document["designs"]:
-        print(f"  robustness {robustness_text(d).replace('`', '')}")
-        if probability_text(d):
-            print(f"  {probability_text(d).replace('`', '')}")
-    for line in requirements.lines(document.get("requirements") or []):
+    """The comparison on the terminal, then where it was written: each
+    design's file, then one row per design x scenario (the scenario by its
+    values, :func:`~designer.results.labels.short_label`), units in the
+    column titles and values below their noise as 0
+    (:mod:`designer.results.numbers`)."""
+    for line in comparison_lines(document):
         print(line)
     print(f"  written to {out}/")
+
+
+def comparison_lines(document: dict) -> list[str]:
+    """The lines :func:`print_comparison` prints, without the folder."""
+    crit = document["criteria"]
+    designs = document["designs"]
+    runs = sum(len(d["scenarios"]) for d in designs)
+    out = [f"comparison of {len(designs)} designs, {runs} runs"]
+    width = max(len(d["name"]) for d in designs)
+    out += [f"  {d['name']:<{width}}  {d['mechanism']:<10} {d['file']}" for d in designs]
+    rows = [(d, sc, short_label(sc["values"] or {})) for d in designs for sc in d["scenarios"]]
+    scen = max(len("scenario"), *(len(r[2]) for r in rows))
+    columns = [(f"{c} (m)", "m", ".4f") for c in crit] + [
+        ("peak M (N m)", "N m", ".4g"), ("RMS M (N m)", "N m", ".4g"),
+        ("impulse (N s)", "N s", ".6g"), ("energy (J)", "J", ".6g")]
+    cw = [max(10, len(title)) for title, _, _ in columns]
+    out.append(f"  {'design':<{width}}  {'scenario':<{scen}}  {'outcome':<10}"
+               + "".join(f" {title:>{w}}" for (title, _, _), w in zip(columns, cw)))
+    for d, sc, text in rows:
+        row = _row(crit, d, sc)
+        keys = [f"min_clearance_{c}_m" for c in crit] + [
+            "core_moment_peak_Nm", "core_moment_rms_Nm", "impulse_Ns", "spring_energy_J"]
+        cells = "".join(f" {plain(row[k], unit, spec, MISSING):>{w}}"
+                        for k, (_, unit, spec), w in zip(keys, columns, cw))
+        out.append(f"  {d['name']:<{width}}  {text:<{scen}}  {sc['outcome']:<10}{cells}")
+    for d in designs:
+        out.append(f"  robustness {robustness_text(d).replace('`', '')}")
+        if probability_text(d):
+            out.append(f"  {probability_text(d).replace('`', '')}")
+    out += requirements.lines(document.get("requirements") or [])
+    return out
 
 __all__ = ["ComparisonResult", "Run", "compare", "print_comparison"]

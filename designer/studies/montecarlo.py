@@ -54,6 +54,7 @@ from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
 from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, save_document, to_json
+from designer.results.numbers import number
 from designer.simulation.run import simulate
 from designer.studies import memory
 from designer.studies.checkpoint import Checkpoint, fingerprint
@@ -180,7 +181,8 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     Raises
     ------
     ProblemError
-        The problem has no ``[dispersions]`` (or it is invalid).
+        The problem has no ``[dispersions]`` (or it is invalid), or
+        ``samples`` or ``workers`` is out of range.
     """
     problem = as_problem(problem)
 
@@ -192,7 +194,7 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     n = int(spec.samples if samples is None else samples)
     seed = int(spec.seed if seed is None else seed)
     if n < 1:
-        raise ValueError(f"samples must be >= 1 (got {n})")
+        raise ProblemError("samples", f"must be at least 1 (got {n})")
     if n > limits.SAMPLES.value:
         raise ProblemError("dispersions.samples", "asks for " + limits.too_many(n, limits.SAMPLES),
                            problem.source)
@@ -508,8 +510,8 @@ def print_montecarlo(doc: dict, out: Path) -> None:
     print("  min clearance quantiles [m]: " + ", ".join(f"{k}: {q[k]:.4f}" for k in
                                                         ("0.001", "0.01", "0.5", "0.99") if k in q))
     m = doc["core_moment_peak"]
-    print(f"  peak core moment: mean {m['mean']:.4g} N m, 99 % {m['quantiles']['0.99']:.4g} N m, "
-          f"max {m['max']:.4g} N m")
+    print(f"  peak core moment: mean {number(m['mean'], 'N m')}, 99 % {number(m['quantiles']['0.99'], 'N m')}, "
+          f"max {number(m['max'], 'N m')}")
     for w in doc["worst_cases"][:3]:
         sim = ", ".join(f"{c} {v:.4f}" for c, v in w["simulated_min_clearance"].items())
         print(f"  worst sample {w['sample']}: {sim} m ({w['outcome']}) -> {w['file']}")

@@ -44,17 +44,21 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy import special, stats
 
 from designer.design.solve import DesignResult, solve
+from designer.errors import ProblemError, SolverError
 from designer.problem import dispersions, scenarios
-from designer.problem.load import problem_from_dict
+from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.reliability import contact_criteria
 from designer.problem.schema import Problem
+from designer.problem.units import OBJECTIVE_UNITS
 from designer.results import requirements
+from designer.results.numbers import number
 from designer.studies.montecarlo import montecarlo
 
 AIM = 0.5
@@ -151,7 +155,7 @@ def assess(optimum, requirement, samples: int, seed: int, workers: int | None = 
                      worst=0, progress=False)
     worst = run.arrays["worst"]
     if not np.all(np.isfinite(worst)):
-        raise ValueError("the Monte Carlo gave a non-finite clearance; no probability can be certified")
+        raise SolverError("the Monte Carlo gave a non-finite clearance; no probability can be certified")
     failed = (worst < requirement.margin) | (run.arrays["inconclusive"] > 0.5)
     k = int(np.sum(failed))
     level = requirement.confidence if confidence is None else confidence
@@ -232,14 +236,15 @@ class ReliableDesign:
         return self.design.save(directory, figures=figures)
 
 
-def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
+def reliable_solve(problem: Problem | str | Path, *, verbose: bool = False, progress=None,
                    workers: int | None = None, scheduler: str | None = None) -> ReliableDesign:
     """Solve a design problem with ``[design.reliability]``.
 
     Parameters
     ----------
-    problem : designer.problem.Problem
-        A design problem with ``[design.reliability]`` and ``[dispersions]``.
+    problem : designer.problem.Problem, str or Path
+        A design problem with ``[design.reliability]`` and ``[dispersions]``,
+        or its file.
     verbose, progress
         As :func:`designer.design.solve.solve`.
     workers : int, optional
@@ -255,11 +260,20 @@ def reliable_solve(problem: Problem, *, verbose: bool = False, progress=None,
         ``summary`` is ``design.json`` with ``reliability``: the requirement,
         the loop's history (margin, objective, P and its bound per
         iteration), the certificate and the price of reliability.
+
+    Raises
+    ------
+    ProblemError
+        An invalid file, or a problem without ``[design.reliability]``.
+    SolverError
+        A Monte Carlo run of non-finite clearances.
     """
+    problem = as_problem(problem)
     say = progress or (lambda message: None)
     design = problem.design
     if design is None or design.reliability is None:
-        raise ValueError("reliable_solve needs a problem with [design.reliability]")
+        raise ProblemError("design.reliability", "the problem has no [design.reliability] section; "
+                           "reliable_solve needs one (docs/reliability.md)", problem.source)
     req = design.reliability
     criteria = contact_criteria(problem)
     level = certificate_confidence(req.confidence)
@@ -410,8 +424,10 @@ def reliability_lines(summary: dict) -> list[str]:
     if cert is not None:
         out.append(f"    certificate: {cert['failures']} contacts in {cert['samples']} fresh samples "
                    f"(seed {cert['seed']}), estimate {cert['estimate']:.3g}, upper bound {cert['upper_bound']:.3g}")
-    out.append(f"    price of reliability: {price['objective']:.6g} against {price['scenario_robust']:.6g} "
-               f"scenario-robust ({price['relative']:+.1%})" if price["relative"] is not None else "")
+    unit = OBJECTIVE_UNITS.get(str((summary.get("objective") or {}).get("name")), "")
+    out.append(f"    price of reliability: {number(price['objective'], unit, '.6g')} against "
+               f"{number(price['scenario_robust'], unit, '.6g')} scenario-robust ({price['relative']:+.1%})"
+               if price["relative"] is not None else "")
     if rel["importance"]:
         path, share = next(iter(rel["importance"].items()))
         out.append(f"    the tolerance that drives the risk: {path} ({share:.0%} of the failure direction)")
