@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from designer.errors import ProblemError
 from designer.studies.checkpoint import Checkpoint
 
 CHECKPOINT_INTERVAL = 2.0
@@ -62,15 +63,15 @@ class Engine:
                threads: int = 2) -> Engine:
         """The running cluster of ``scheduler``, else a local cluster of
         ``workers``, else this process on ``threads`` cores (both given:
-        ValueError)."""
+        ProblemError)."""
         if scheduler is not None and workers is not None:
-            raise ValueError("give either workers (a local Dask cluster) or scheduler (a running "
-                             "one), not both")
+            raise ProblemError("workers", "give either workers (a local Dask cluster) or scheduler "
+                                          "(a running one), not both")
         if scheduler is not None:
             return cls("dask", scheduler=scheduler, threads=1)
         if workers is not None:
             if workers < 1:
-                raise ValueError(f"workers must be >= 1 (got {workers})")
+                raise ProblemError("workers", f"must be at least 1 (got {workers})")
             return cls("dask-local", workers=int(workers), threads=1)
         return cls("local", threads=max(1, int(threads)))
 

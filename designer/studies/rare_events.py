@@ -47,7 +47,7 @@ import numpy as np
 
 from designer.batch.completion import separation_worst
 from designer.batch.evaluator import BatchEvaluator
-from designer.errors import ProblemError
+from designer.errors import NonFiniteError, ProblemError, SolverError
 from designer.problem import dispersions
 from designer.problem.schema import Problem
 from designer.studies.montecarlo import STEP_SAMPLES, batch_criteria
@@ -143,14 +143,19 @@ def estimate(limit_state: Callable[[np.ndarray], np.ndarray], dim: int, method: 
     import openturns as ot  # heavy: only for these estimators
 
     if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)} (got {method!r})")
+        raise ProblemError("method", f"must be one of {', '.join(METHODS)} (got {method!r})")
     ot.RandomGenerator.SetSeed(int(seed))
     calls = [0]
+    failed: list[SolverError] = []  # OpenTURNS re-raises a callback's error as its own RuntimeError
 
     def sample(points):
         u = np.asarray(points, dtype=float).reshape(-1, dim)
         calls[0] += len(u)
-        return np.asarray(limit_state(u), dtype=float).reshape(-1, 1)
+        try:
+            return np.asarray(limit_state(u), dtype=float).reshape(-1, 1)
+        except SolverError as exc:
+            failed.append(exc)
+            raise
 
     start = time.perf_counter()
     if method == "subset":
@@ -163,7 +168,10 @@ def estimate(limit_state: Callable[[np.ndarray], np.ndarray], dim: int, method: 
     if method == "importance":
         algo = ot.NAIS(event, NAIS_QUANTILE)
         algo.setMaximumOuterSampling(IMPORTANCE_LEVEL_SAMPLES)
-        algo.run()
+        try:
+            algo.run()
+        except RuntimeError as exc:
+            raise (failed[0] if failed else SolverError(f"NAIS stopped: {exc}")) from None
         res = algo.getResult()
         p = float(res.getProbabilityEstimate())
         cov = float(res.getCoefficientOfVariation())
@@ -186,6 +194,8 @@ def estimate(limit_state: Callable[[np.ndarray], np.ndarray], dim: int, method: 
         try:
             form.run()
         except RuntimeError:
+            if failed:  # a non-finite clearance: no estimate from it
+                raise failed[0] from None
             continue
         result = form.getResult()
         u_star = np.array(result.getStandardSpaceDesignPoint())
@@ -196,7 +206,7 @@ def estimate(limit_state: Callable[[np.ndarray], np.ndarray], dim: int, method: 
         if all(float(direction @ (q / max(np.linalg.norm(q), 1e-300))) < SAME_POINT for q, _ in points):
             points.append((u_star, beta))
     if not points:
-        raise ValueError("FORM found no design point on the limit state; use --method subset")
+        raise SolverError("FORM found no design point on the limit state; use --method subset")
     points.sort(key=lambda pb: pb[1])
     p = 0.5 * math.erfc(points[0][1] / math.sqrt(2))  # the most probable design point's
     check = subset_simulation(lambda u: sample(u)[:, 0], dim, samples=FORM_CHECK_SAMPLES, seed=seed + 1)
@@ -282,8 +292,10 @@ def clearance_limit_state(problem, *, step: float | None = None):
         # the separation's least clearance: the window's, and after it up to
         # the strap-ons' passage (a separation not over is not a success)
         worst = separation_worst(evaluator, dispersions.values_at(spec, u.T), evaluator.step)
-        if not np.all(np.isfinite(worst)):
-            raise ValueError("the batch evaluator gave a non-finite clearance")
+        bad = ~np.isfinite(worst)
+        if bad.any():
+            raise NonFiniteError("least clearance of the batch evaluator", int(bad.sum()), len(worst),
+                                 f"point {int(np.flatnonzero(bad)[0])} of the call")
         return worst - margin
 
     return g, spec, evaluator

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from designer.errors import SolverError
+
 # --------------------------------------------------------------------------
 # Boundaries
 
@@ -223,7 +225,7 @@ def separating_lines(C: np.ndarray, d: np.ndarray, segments: np.ndarray) -> Poly
     while remaining.any():
         k = np.flatnonzero(remaining)[np.argmin(dist[remaining])]
         if dist[k] <= 1e-12:
-            raise ValueError("the seed lies on the boundary")
+            raise SolverError("the seed lies on the boundary")
         n = Q[k] / dist[k]
         a = Ci.T @ n
         b = dist[k] + a @ d
@@ -276,7 +278,7 @@ def _solve(prob) -> None:
             continue
         if prob.status in ("optimal", "optimal_inaccurate"):
             return
-    raise RuntimeError(f"convex program failed ({prob.status})")
+    raise SolverError(f"convex program failed ({prob.status})")
 
 def inner_polygon(segments: np.ndarray, start: np.ndarray, offset: float,
                   max_iterations: int = 30) -> tuple[Polygon, int]:

@@ -32,6 +32,7 @@ from scipy import special
 
 from designer.batch.completion import separation_worst
 from designer.batch.evaluator import BatchEvaluator
+from designer.errors import NonFiniteError
 from designer.problem import dispersions
 from designer.problem.schema import Problem
 from designer.studies.montecarlo import STEP_SAMPLES, batch_criteria
@@ -77,8 +78,10 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     step = evaluator.choose_step(spec.draw(spec.seed, 0, STEP_SAMPLES))
     worst = np.concatenate([separation_worst(evaluator, dispersions.values_at(spec, u[:, k:k + BLOCK]), step)
                             for k in range(0, u.shape[1], BLOCK)])
-    if not np.all(np.isfinite(worst)):
-        raise ValueError("the batch evaluator gave a non-finite clearance")
+    bad = ~np.isfinite(worst)
+    if bad.any():
+        raise NonFiniteError("least clearance of the Sobol study", int(bad.sum()), len(worst),
+                             f"point {int(np.flatnonzero(bad)[0])}")
     out: dict[str, Any] = {"method": "Saltelli (SALib), first-order and total indices, bootstrap 95 % intervals",
            "base_samples": int(base_samples), "separations": int(len(worst)), "seed": int(seed),
            "inputs": "groups of dispersed quantities: each block of correlated quantities is one "
