@@ -58,7 +58,7 @@ from designer.problem import scenarios as scenario_mod
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
-from designer.results import requirements
+from designer.results import requirements, summaries
 from designer.results.files import atomic_write_text, remove_stale_report, save_document
 from designer.simulation.metrics import moment_rms
 from designer.simulation.run import simulate
@@ -132,14 +132,12 @@ class DesignResult:
     history: list = field(default_factory=list)
 
     def __repr__(self) -> str:
-        s = self.summary
-        o = s["objective"]
-        value = o.get("value_sim") if o.get("value_sim") is not None else o["value"]
-        return (f"<DesignResult {s['problem']}: {s['status']}, "
-                f"{'verified' if s['verified'] else 'not verified'}, "
-                f"{'certified' if (s.get('optimality') or {}).get('certified') else 'not certified'}; "
-                f"{o['name']} = {value:.6g}, {len(s['variables'])} variables, "
-                f"{len(s['scenarios'])} scenarios>")
+        return summaries.design_repr(self.summary)
+
+    def _repr_html_(self) -> str:
+        """A notebook's table: verdicts, objective, variables with their
+        units, requirements."""
+        return summaries.design_html(self.summary)
 
     def save(self, directory, figures: bool = True) -> list[Path]:
         """Write design.json, design.toml and the figures."""

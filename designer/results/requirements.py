@@ -167,13 +167,20 @@ def lines(rows: list[dict]) -> list[str]:
         return []
     out = ["  requirements (failed first):"]
     for r in rows:
-        mark = {True: "PASS", False: "FAIL", None: "----"}[r["pass"]]
-        value = _number(r["value"], r["unit"])
-        margin = "" if r["margin"] is None else \
-            f"  margin {_number(_margin(r), r['unit'])} {r['unit']}".rstrip()
-        where = f"  ({r['where']})" if r.get("where") else ""
-        out.append(f"    {mark}  {r['name']}: {value} {r['unit']}".rstrip() + margin + where)
+        mark, name, value, margin, where = cells(r)
+        out.append(f"    {mark}  {name}: {value}" + (f"  margin {margin}" if margin else "")
+                   + (f"  ({where})" if where else ""))
     return out
+
+
+def cells(row: dict) -> list[str]:
+    """A requirement as text: verdict (PASS, FAIL, ----), name, value and
+    margin with their unit (below its noise, or within :data:`ROUNDING` of
+    the limit, as 0), and where; "" for a missing margin or place."""
+    mark = {True: "PASS", False: "FAIL", None: "----"}[row["pass"]]
+    value = f"{_number(row['value'], row['unit'])} {row['unit']}".rstrip()
+    margin = "" if row["margin"] is None else f"{_number(_margin(row), row['unit'])} {row['unit']}".rstrip()
+    return [mark, row["name"], value, margin, row.get("where") or ""]
 
 
 def _margin(row: dict) -> float:
@@ -193,5 +200,5 @@ def _number(v, unit: str = "") -> str:
     return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.3e}"
 
 
-__all__ = ["lines", "of_comparison", "of_design", "of_montecarlo", "of_simulation", "ordered",
+__all__ = ["cells", "lines", "of_comparison", "of_design", "of_montecarlo", "of_simulation", "ordered",
            "requirement"]

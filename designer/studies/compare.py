@@ -41,7 +41,7 @@ from designer.model.metrics import ZERO_MOMENT, moment_magnitude
 from designer.problem import scenarios as scenario_section
 from designer.problem.load import as_problem
 from designer.problem.schema import Problem
-from designer.results import requirements
+from designer.results import requirements, summaries
 from designer.results.files import atomic_write_text, remove_stale_report, to_json
 from designer.results.labels import short_label
 from designer.results.numbers import plain
@@ -108,10 +108,11 @@ class ComparisonResult:
     runs: list = field(default_factory=list)
 
     def __repr__(self) -> str:
-        d = self.document
-        runs = sum(len(x["scenarios"]) for x in d["designs"])
-        return (f"<ComparisonResult of {len(d['designs'])} designs "
-                f"({', '.join(x['name'] for x in d['designs'])}), {runs} runs>")
+        return summaries.comparison_repr(self.document)
+
+    def _repr_html_(self) -> str:
+        """A notebook's table: one row per design, then the requirements."""
+        return summaries.comparison_html(self.document)
 
     def save(self, directory: str | Path, figures: bool = True) -> list[Path]:
         """Write ``comparison.json``, ``comparison.csv``, ``comparison.md``

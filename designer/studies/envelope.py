@@ -48,6 +48,7 @@ from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data
 from designer.problem.scenarios import label as scenario_label
 from designer.problem.schema import Problem
+from designer.results import summaries
 from designer.results.files import remove_stale_report, save_document, to_json
 from designer.simulation import completion
 from designer.simulation.trajectory import RTOL, compiled_model, integrate, schedule
@@ -111,12 +112,11 @@ class EnvelopeResult:
     """The sweep's checkpoint, removed once :meth:`save` has written everything."""
 
     def __repr__(self) -> str:
-        d = self.document
-        spec = d["specification"]
-        return (f"<EnvelopeResult {d['problem']}: {len(d['axes'][0]['values'])} x "
-                f"{len(d['axes'][1]['values'])} points, {len(d['scenarios'])} scenarios, common safe "
-                f"{100 * d['common_safe_fraction']:.1f} %, specification "
-                f"{'verified' if spec.get('verified') else 'not verified'}>")
+        return summaries.envelope_repr(self.document)
+
+    def _repr_html_(self) -> str:
+        """A notebook's table: grid, safe shares, specification box."""
+        return summaries.envelope_html(self.document)
 
     def json(self) -> str:
         """``envelope.json``'s text: compact (the grids are large), one line."""

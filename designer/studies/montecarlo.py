@@ -52,7 +52,7 @@ from designer.problem import limits
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, set_path
 from designer.problem.schema import Problem
-from designer.results import requirements
+from designer.results import requirements, summaries
 from designer.results.files import atomic_write_text, remove_stale_report, save_document, to_json
 from designer.results.numbers import number
 from designer.simulation.run import simulate
@@ -99,10 +99,11 @@ class MonteCarloResult:
     """The run's checkpoint, removed once :meth:`save` has written everything."""
 
     def __repr__(self) -> str:
-        d = self.document
-        lo, hi = d["ci95"]
-        return (f"<MonteCarloResult {d['problem']}: {d['samples']} samples, P(collision) = "
-                f"{d['p_collision']:.4g} [{lo:.3g}, {hi:.3g}], {d.get('inconclusive', 0)} inconclusive>")
+        return summaries.montecarlo_repr(self.document)
+
+    def _repr_html_(self) -> str:
+        """A notebook's table: P(collision), quantiles, requirements."""
+        return summaries.montecarlo_html(self.document)
 
     def json(self) -> str:
 

@@ -57,7 +57,7 @@ from designer.problem.paths import editable_data, numeric_leaves, problem_data, 
 from designer.problem.reliability import contact_criteria
 from designer.problem.schema import Problem
 from designer.problem.units import OBJECTIVE_UNITS
-from designer.results import requirements
+from designer.results import requirements, summaries
 from designer.results.numbers import number
 from designer.studies.montecarlo import montecarlo
 
@@ -231,7 +231,16 @@ class ReliableDesign:
     design: DesignResult
     summary: dict
 
+    def __repr__(self) -> str:
+        return summaries.reliability_repr(self.summary)
+
+    def _repr_html_(self) -> str:
+        """A notebook's table: the design's, with its certificate."""
+        return summaries.reliability_html(self.summary)
+
     def save(self, directory, figures: bool = True):
+        """Write design.json (with ``reliability``), design.toml and the
+        figures."""
         self.design.summary = self.summary
         return self.design.save(directory, figures=figures)
 
