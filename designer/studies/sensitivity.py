@@ -24,7 +24,6 @@ group is reported under its quantities' names joined by " + ".
 from __future__ import annotations
 
 import time
-import warnings
 from typing import Any
 
 import numpy as np
@@ -35,10 +34,18 @@ from designer.batch.evaluator import BatchEvaluator
 from designer.errors import NonFiniteError
 from designer.problem import dispersions
 from designer.problem.schema import Problem
+from designer.results.notices import caught
 from designer.studies.montecarlo import STEP_SAMPLES, batch_criteria
 
 BLOCK = 4096
 """Points per batch call."""
+
+SALIB_MEANINGS = {
+    "power of 2": "the Sobol' points are balanced only for N a power of 2, so the indices' error is "
+                  "larger than their bootstrap intervals say; use a power of 2",
+}
+"""What SALib's warnings mean for the indices (:func:`designer.results.notices.caught`); any
+other is reported with :data:`designer.results.notices.UNKNOWN`."""
 
 
 def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) -> dict:
@@ -69,8 +76,7 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     design = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names),
               "groups": groups}
     labels = list(dict.fromkeys(groups))  # SALib's order: first appearance
-    with warnings.catch_warnings():  # SALib's advice on N is the caller's check (a power of 2)
-        warnings.simplefilter("ignore")
+    with caught("SALib", SALIB_MEANINGS) as notes:  # reported once, in the document's warnings
         X = sample.sample(design, int(base_samples), calc_second_order=False, seed=seed)
     u = special.ndtri(np.clip(X, 1e-12, 1 - 1e-12)).T  # uniform -> independent normal scores
     criteria, _ = batch_criteria(problem)
@@ -93,9 +99,9 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
         if np.ptp(y) == 0.0:
             out[key] = None  # constant output: no variance to share
             continue
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
+        with caught("SALib", SALIB_MEANINGS) as more:
             si = analyze.analyze(design, y, calc_second_order=False, conf_level=0.95, seed=seed)
+        notes += [n for n in more if n not in notes]
         indices = {name: {"S1": float(si["S1"][k]), "S1_conf": float(si["S1_conf"][k]),
                           "ST": float(si["ST"][k]), "ST_conf": float(si["ST_conf"][k])}
                    for k, name in enumerate(labels)}
@@ -107,7 +113,8 @@ def sobol_indices(problem: Problem, base_samples: int = 1024, *, seed: int = 0) 
     out["warnings"] = ([f"intervals wider than the indices ({', '.join(wide)}): N = {base_samples} "
                         "is too small to rank these inputs; use a larger --sobol N"] if wide else []) + \
         ([f"total indices above 1 beyond their intervals ({', '.join(over)}): an index is at most 1, so "
-          "these are the estimator's error (a non-smooth output); use a larger --sobol N"] if over else [])
+          "these are the estimator's error (a non-smooth output); use a larger --sobol N"] if over else []) + \
+        notes
     out["wall_time_s"] = time.perf_counter() - start
     return out
 
