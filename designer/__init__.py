@@ -16,16 +16,17 @@ from designer.problem import Problem, load_problem, problem_from_dict
 from designer.version import __version__
 
 __all__ = ["ComparisonResult", "DesignResult", "EnvelopeResult", "MonteCarloResult", "Problem",
-           "ProblemError", "SimulationResult", "SolverError", "__version__", "compare", "envelope",
-           "load_problem", "montecarlo", "problem_from_dict", "reliable_solve", "report", "simulate",
-           "solve"]
+           "ProblemError", "ReliableDesign", "SimulationResult", "SolverError", "__version__", "compare",
+           "envelope", "load_problem", "montecarlo", "problem_from_dict", "reliable_solve", "report",
+           "simulate", "solve"]
 
 _LAZY = {"simulate": "designer.simulation.run", "SimulationResult": "designer.simulation.run",
          "solve": "designer.design.solve", "DesignResult": "designer.design.solve",
          "envelope": "designer.studies.envelope", "EnvelopeResult": "designer.studies.envelope",
          "compare": "designer.studies.compare", "ComparisonResult": "designer.studies.compare",
          "montecarlo": "designer.studies.montecarlo", "MonteCarloResult": "designer.studies.montecarlo",
-         "report": "designer.reports.html", "reliable_solve": "designer.studies.reliability"}
+         "report": "designer.reports.html", "reliable_solve": "designer.studies.reliability",
+         "ReliableDesign": "designer.studies.reliability"}
 """Public names imported on first use: ``designer check`` needs only the
 problem layer, not CasADi, the design solver, Dask or matplotlib."""
 
