@@ -153,7 +153,8 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     cmp_ = sub.add_parser("compare", help="designs side by side (problem files or design.toml)")
-    cmp_.add_argument("files", type=Path, nargs="+", metavar="FILE")
+    cmp_.add_argument("files", type=Path, nargs="+", metavar="FILE",
+                      help="the designs: problem files (TOML) or design.toml files of 'designer solve'")
     cmp_.add_argument("--out", type=Path, default=None,
                       help="output folder (default results/comparison/)")
     cmp_.add_argument("--json", action="store_true", help="print comparison.json to standard output")
@@ -194,7 +195,9 @@ def _parser() -> argparse.ArgumentParser:
     cch.add_argument("action", choices=["info", "clear"])
 
     rep = sub.add_parser("report", help="one self-contained HTML page of a results folder")
-    rep.add_argument("folder", type=Path, metavar="RESULTS_DIR")
+    rep.add_argument("folder", type=Path, metavar="RESULTS_DIR",
+                     help="a folder of results (summary.json, design.json, envelope.json, "
+                          "montecarlo.json or comparison.json)")
     rep.add_argument("--out", type=Path, default=None,
                      help="HTML file to write (default RESULTS_DIR/report.html)")
     return parser
