@@ -20,6 +20,7 @@ from designer.criteria import history
 from designer.criteria.excursion import excursion_history
 from designer.design.nlp import expand_linked, surface_gap, window_end_value
 from designer.model.metrics import DISTURBANCE_MOMENT, moment_magnitude, strapon_impulse, strapon_spring_energy
+from designer.simulation import core_control
 from designer.simulation.metrics import disturbance_peaks, moment_rms
 from designer.simulation.trajectory import compiled_model, integrate
 
@@ -71,7 +72,10 @@ class Evaluator:
     window's end minus ``final_radial_gap`` [m], its end rates' room below
     ``max_final_rate`` and the core moment's below ``max_core_moment``
     (relative to those bounds), and the least permissible excursion's room
-    above ``min_excursion_deg`` (relative).
+    above ``min_excursion_deg`` (relative); with ``[core.control]``, the
+    core's peak attitude and rate errors' room below
+    ``max_core_attitude_error_deg`` and ``max_core_rate_error_deg_s``
+    (relative).
 
     Parameters
     ----------
@@ -156,6 +160,12 @@ class Evaluator:
             least = min(np.degrees(excursion_history(traj)["min"]), 10 * c.min_excursion_deg)
             out.append(float(least / c.min_excursion_deg - 1.0))
             labels.append(("min_excursion_deg", None, "relative"))
+        if c.max_core_attitude_error_deg is not None:
+            out.append(float(1.0 - core_control.error_peak_deg(traj) / c.max_core_attitude_error_deg))
+            labels.append(("max_core_attitude_error_deg", None, "relative"))
+        if c.max_core_rate_error_deg_s is not None:
+            out.append(float(1.0 - core_control.rate_error_peak_deg_s(traj) / c.max_core_rate_error_deg_s))
+            labels.append(("max_core_rate_error_deg_s", None, "relative"))
         return out, labels
 
     def _pieces(self, traj, p, worst) -> tuple[dict, list]:
@@ -172,6 +182,8 @@ class Evaluator:
             return {None: n_sep * float(strapon_spring_energy(model, p))}, []
         if kind == "max_min_clearance":
             return {None: -worst}, []
+        if kind == "core_attitude_error_peak":
+            return {None: core_control.error_peak_deg(traj)}, []
         t = traj.nodes()
         if kind == "core_moment_rms":
             return {None: moment_rms(traj, t)}, []

@@ -152,6 +152,7 @@ class ScenarioGrid:
     grids: list = field(default_factory=list)
     clearance: list = field(default_factory=list)  # per phase: MX (rows, points)
     moments: list = field(default_factory=list)  # per phase: (M / M_ref (3, points), weights, times)
+    errors: list = field(default_factory=list)  # per phase, with a loop: (e / E_ref, ė / W_ref), (3, points) each
     x_end: ca.MX | None = None
     t_end: ca.MX | None = None
     margin_constraints: list = field(default_factory=list)
@@ -178,7 +179,9 @@ class NLPSolution:
     # (scenario, condition, strap-on or None) -> d(objective)/d(bound), objective units per bound unit
     condition_multipliers: dict = field(default_factory=dict)
 
-def _objective_value(kind, J, M_ref):
+def _objective_value(kind, J, M_ref, E_ref=1.0):
+    if kind == "core_attitude_error_peak":  # |e| = sin φ (designer.model.control)
+        return float(np.degrees(np.arcsin(min(E_ref * np.sqrt(max(J, 0.0)), 1.0))))
     if kind == "core_moment_peak":
         return M_ref * float(np.sqrt(max(J, 0.0)))
     if kind == "core_moment_rms":
@@ -353,10 +356,15 @@ class DesignNLP:
         # reference magnitudes from the starting simulations
         grids: list[ScenarioGrid] = []
         M_ref = 1.0
+        E_ref = W_ref = 1e-6  # the core's attitude [rad] and rate [rad/s] errors, with a loop
         for values in scenarios:
             p_num = model.parameter_vector({**expand_linked(dvars, start), **values})
             traj = integrate(cm, p_num)
             M_ref = max(M_ref, float(traj.core_moment(traj.nodes()).max()))
+            if model.control is not None:
+                rows = traj.evaluate("control", traj.nodes())[0]
+                E_ref = max(E_ref, float(np.linalg.norm(rows[:, 0:3], axis=1).max()))
+                W_ref = max(W_ref, float(np.linalg.norm(rows[:, 3:6], axis=1).max()))
             entries = [v[which[path]] if path in which else float(p_num[i])
                        for i, path in enumerate(model.paths)]
             p_sym = ca.vertcat(*entries)
@@ -366,6 +374,7 @@ class DesignNLP:
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
         fixed, smooth_fn, labels = shared_point_functions(cm, design_rows, spec.criteria)
+        errors_fn = _control_errors_function(model)
         calls: list = []  # every mapped model call, for the assembled Jacobian
         moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")
                                            or spec.constraints.max_core_moment is not None)
@@ -418,6 +427,9 @@ class DesignNLP:
                 sg.clearance.append(G)
                 dist = at("disturbance", grid.X, grid.t)[3:6, :] / M_ref
                 sg.moments.append((dist, grid.w, grid.t))
+                if errors_fn is not None:
+                    E = at("control_errors", grid.X, grid.t, errors_fn)
+                    sg.errors.append((E[0:3, :] / E_ref, E[3:6, :] / W_ref))
                 # the mode sequence holds: springs keep the sign of their phase
                 if model.springs:
                     delta = at("deflection", grid.X, grid.t)
@@ -475,6 +487,13 @@ class DesignNLP:
                 ms = sum(ca.dot(w.T, ca.sum1(d**2).T) for d, w, _ in sg.moments) / sg.t_end
                 opti.subject_to(ms <= eta)
             J, J_scale = eta, 1.0
+        elif kind == "core_attitude_error_peak":
+            gamma = opti.variable()
+            opti.set_initial(gamma, 1.0)
+            for sg in use:
+                for e, _ in sg.errors:
+                    opti.subject_to(ca.sum1(e**2).T <= gamma)
+            J, J_scale = gamma, 1.0
         else:  # max_min_clearance
             zmin = opti.variable()
             opti.set_initial(zmin, margin)
@@ -527,6 +546,21 @@ class DesignNLP:
                     opti.subject_to(con)
                     conditions.append((s_i, "max_core_moment", None, con,
                                        -2 * c.max_core_moment / M_ref**2, False))
+            if c.max_core_attitude_error_deg is not None:
+                # |e|² <= sin²(bound): e = sin φ n (designer.model.control)
+                s_b = np.sin(np.radians(c.max_core_attitude_error_deg))
+                for e, _ in sg.errors:
+                    con = ca.sum1(e**2).T <= (s_b / E_ref) ** 2
+                    opti.subject_to(con)
+                    conditions.append((s_i, "max_core_attitude_error_deg", None, con,
+                                       -2 * s_b * np.sqrt(1 - s_b**2) / E_ref**2 * np.pi / 180, False))
+            if c.max_core_rate_error_deg_s is not None:
+                r_b = np.radians(c.max_core_rate_error_deg_s)
+                for _, w in sg.errors:
+                    con = ca.sum1(w**2).T <= (r_b / W_ref) ** 2
+                    opti.subject_to(con)
+                    conditions.append((s_i, "max_core_rate_error_deg_s", None, con,
+                                       -2 * r_b / W_ref**2 * np.pi / 180, False))
             if c.min_excursion_deg is not None:
                 con = _excursion_constraints(opti, model, fixed, sg, zeta_par, calls)
                 if con is not None:
@@ -587,7 +621,7 @@ class DesignNLP:
         self.bounds_g = ca.Function("bounds_g", [p_all], [opti.lbg, opti.ubg])
         self.x_all, self.p_all = x_all, p_all
         self.opti, self.model, self.spec, self.kind = opti, model, spec, kind
-        self.z, self.J, self.J_scale, self.M_ref = z, J, J_scale, M_ref
+        self.z, self.J, self.J_scale, self.M_ref, self.E_ref = z, J, J_scale, M_ref, E_ref
         self.m_par, self.zeta_par, self.margin = m_par, zeta_par, margin
         self.paths, self.scale, self.lower, self.upper = paths, scale, lower, upper
         self.lo_con, self.up_con, self.grids = lo_con, up_con, grids
@@ -644,7 +678,7 @@ class DesignNLP:
         zv = np.clip(np.atleast_1d(val(z)), lower, upper)  # IPOPT relaxes bounds by ~1e-8
         variables = {path: float(zv[i] * scale[i]) for i, path in enumerate(paths)}
         Jv = float(val(J)) * J_scale
-        objective = _objective_value(kind, Jv, M_ref)
+        objective = _objective_value(kind, Jv, M_ref, self.E_ref)
 
         # multipliers: the objective's sensitivity to the margin and the bounds
         def dual(con):
@@ -653,7 +687,7 @@ class DesignNLP:
             except RuntimeError:  # not a constraint of this NLP
                 return None
 
-        to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref)
+        to_units = _sensitivity_factor(kind, float(val(J)), J_scale, M_ref, self.E_ref)
         sens = 0.0
         margin_by_scenario: dict = {}
         report = []
@@ -742,9 +776,24 @@ def _excursion_constraints(opti, model, fixed, sg, zeta_min, calls: list) -> lis
         cons.append(con)
     return cons or None
 
-def _sensitivity_factor(kind, J, J_scale, M_ref):
+def _control_errors_function(model):
+    """``(x, t, p, mode) -> [e; ė]`` of the core's loop (rad, rad/s; the
+    first six rows of its ``control`` function, without the norms whose
+    derivatives are undefined at zero), or None without ``[core.control]``."""
+    if model.control is None:
+        return None
+    x, t, p, mode = (ca.SX.sym("x", model.nx), ca.SX.sym("t"), ca.SX.sym("p", len(model.paths)),
+                     ca.SX.sym("mode", model.modes.size))
+    return ca.Function("control_errors", [x, t, p, mode], [model.functions["control"](x, t, p, mode)[0:6]])
+
+
+def _sensitivity_factor(kind, J, J_scale, M_ref, E_ref=1.0):
     """d(objective in its units)/d(scaled NLP objective J) at the optimum:
-    the peak and RMS moments are M_ref sqrt(J), the max-min clearance -J."""
+    the peak and RMS moments are M_ref sqrt(J), the max-min clearance -J,
+    the peak attitude error asin(E_ref sqrt(J)) in degrees."""
+    if kind == "core_attitude_error_peak":
+        s = min(E_ref * np.sqrt(max(J, 1e-300)), 1 - 1e-12)
+        return float(np.degrees(E_ref / (2 * np.sqrt(max(J, 1e-300)) * np.sqrt(1 - s * s))))
     if kind in ("core_moment_peak", "core_moment_rms"):
         return M_ref / (2 * np.sqrt(max(J, 1e-300)))
     if kind == "max_min_clearance":

@@ -25,7 +25,8 @@ of it: the condition binds, whatever its slack (a back-off can lift a
 clearance above its margin while the margin still drives the design)."""
 
 _UNITS = {"clearance_margin": "m", "window_end": "m", "final_radial_gap": "m", "max_final_rate": "rad/s",
-          "max_core_moment": "N m", "min_excursion_deg": "deg"}
+          "max_core_moment": "N m", "min_excursion_deg": "deg",
+          "max_core_attitude_error_deg": "deg", "max_core_rate_error_deg_s": "deg/s"}
 
 
 def binds(multiplier: float | None, slack: float, bound: float, objective: float) -> bool:

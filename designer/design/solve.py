@@ -181,12 +181,16 @@ def _verify(optimum, scenarios, criteria):
     return [simulate(checked, values=values) for values in scenarios]
 
 def simulated_objective(spec, verification) -> float | None:
-    """The peak (or RMS) moment objective of the re-simulations [N m]
-    (worst or nominal scenario as the objective says); None for the other
-    objectives, which the NLP computes exactly from the parameters."""
-    if spec.objective not in ("core_moment_peak", "core_moment_rms") or not verification:
+    """The peak (or RMS) moment objective of the re-simulations [N m], or
+    the core's peak attitude error [deg] (worst or nominal scenario as the
+    objective says); None for the other objectives, which the NLP computes
+    exactly from the parameters."""
+    if spec.objective not in ("core_moment_peak", "core_moment_rms", "core_attitude_error_peak") \
+            or not verification:
         return None
     use = verification if spec.objective_scenario == "worst" else verification[:1]
+    if spec.objective == "core_attitude_error_peak":
+        return max(r.summary["core"]["control"]["attitude_error_peak_deg"] for r in use)
     if spec.objective == "core_moment_peak":
         return max(r.summary["core"]["peak_disturbance_moment_magnitude"] for r in use)
 

@@ -44,6 +44,13 @@ error e (3) [rad], the rate error ė (3) [rad/s], the applied moment M (3)
 |ė| [rad/s] (14 values in all)."""
 
 CONTROL_COLUMNS = 14
+ERROR = slice(0, 3)
+RATE = slice(3, 6)
+APPLIED = slice(6, 9)
+COMMAND = slice(9, 12)
+ANGLE = 12
+RATE_MAGNITUDE = 13
+"""The columns of :data:`OUTPUTS` by name."""
 
 
 def vee_skew(R):

@@ -270,5 +270,5 @@ def _check_design(p: Problem, fail: Fail) -> None:
                  f"the starting value {start:g} lies outside [{v.lower:g}, {v.upper:g}]")
     if "tips" in design.criteria and not p.clearance.tips:
         fail("design.criteria", "criterion 'tips' needs [[clearance.tips]] pairs")
-    for path, message in design.inapplicable(p.mechanism.type):
+    for path, message in design.inapplicable(p.mechanism.type, p.core.control is not None):
         fail(path, message)

@@ -11,7 +11,11 @@ from designer.problem.reliability import Reliability
 from designer.problem.types import Coordinate, Criterion, Moment, Rate, Real, StrictModel, zone_only
 
 OBJECTIVES = ("core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
-              "max_min_clearance")
+              "max_min_clearance", "core_attitude_error_peak")
+CONTROL_OBJECTIVES = ("core_attitude_error_peak",)
+"""Objectives of the core's control loop: they need ``[core.control]``."""
+CONTROL_PATHS = r"core\.control\..*"
+"""Key paths of the loop's parameters (gains, limit, lag) as design variables."""
 
 # Objectives that measure one kind of mechanism: its type, and the key paths
 # (patterns) of the design variables the objective changes with.
@@ -54,6 +58,15 @@ class DesignConstraints(StrictModel):
     max_final_rate: Annotated[Rate, Field(gt=0)] | None = None  # rad/s, each body rate at the end
     max_core_moment: Annotated[Moment, Field(gt=0)] | None = None  # N m, mechanism moment on the core
     min_excursion_deg: Annotated[Real, Field(gt=0, lt=90)] | None = None  # deg, core's permissible excursion
+    # deg, deg/s: the core's attitude and rate errors under [core.control]
+    max_core_attitude_error_deg: Annotated[Real, Field(gt=0, lt=90)] | None = None
+    max_core_rate_error_deg_s: Annotated[Real, Field(gt=0)] | None = None
+
+    @property
+    def of_control(self) -> list[str]:
+        """The constraints set that need ``[core.control]``."""
+        return [k for k in ("max_core_attitude_error_deg", "max_core_rate_error_deg_s")
+                if getattr(self, k) is not None]
 
 
 class Transcription(StrictModel):
@@ -72,7 +85,7 @@ class Design(StrictModel):
     """``[design]``: objective, variables, constraints, transcription."""
 
     objective: Literal["core_moment_peak", "core_moment_rms", "total_impulse", "spring_energy",
-                       "max_min_clearance"]
+                       "max_min_clearance", "core_attitude_error_peak"]
     objective_scenario: Literal["worst", "nominal"] = "worst"
     start: Literal["convex", "simulation"] = "convex"  # designer.design.convex_start
     # local solves from this many seeded Latin-hypercube starts besides the
@@ -102,15 +115,33 @@ class Design(StrictModel):
     transcription: Transcription = Transcription()
     reliability: Reliability | None = None  # docs/reliability.md
 
-    def inapplicable(self, mechanism: str) -> list[tuple[str, str]]:
+    def inapplicable(self, mechanism: str, controlled: bool = False) -> list[tuple[str, str]]:
         """(key path, message) for each part of the design that cannot apply
         to a ``mechanism`` ("springs", "thrusters", "black_box"): an
         objective that would be constant whatever the design, which IPOPT
         would report "optimal" for nothing (issue 11). Only springs load the
         core in the model (Eq. 14): thrusters act on the strap-ons alone and
-        the black box has no reaction modelled."""
+        the black box has no reaction modelled. ``controlled``: the core has
+        ``[core.control]``, which the loop's objective and constraints need."""
         out = []
         kind = self.objective
+        if not controlled:
+            if kind in CONTROL_OBJECTIVES:
+                out.append(("design.objective",
+                            f"'{kind}' measures the core's attitude error under its control "
+                            "loop, but the problem has no [core.control]: the core follows its "
+                            "prescribed attitude exactly"))
+            for key in self.constraints.of_control:
+                out.append((f"design.constraints.{key}",
+                            "needs [core.control]: without it the core follows its prescribed "
+                            "attitude exactly"))
+        elif kind in CONTROL_OBJECTIVES and mechanism != "springs" and not any(
+                re.fullmatch(CONTROL_PATHS, path) for v in self.variables for path in v.paths):
+            out.append(("design.objective",
+                        f"'{kind}' changes only with the springs (the mechanism's moment on the "
+                        f"core) or the loop's parameters (core.control.*); mechanism "
+                        f"'{mechanism}' puts no moment on the core and no design variable sets "
+                        "one of the loop's: every design would have the same value"))
         if kind in _OBJECTIVE_NEEDS:
             need, what, changes, pattern = _OBJECTIVE_NEEDS[kind]
             if mechanism != need:

@@ -27,6 +27,10 @@ FIELD_UNITS: dict[str, str] = {
     "delta_velocity": "m/s", "delta_rate": "rad/s", "delta_position": "m",
     "core_point": "m", "strapon_point": "m", "compression": "m", "stiffness": "N/m",
     "deflection": "m", "force": "N", "burn": "s",
+    # [core.control]
+    "kp": "N m/rad", "kd": "N m s/rad", "ki": "N m/(rad s)", "bandwidth_rad_s": "rad/s",
+    "damping_ratio": "", "max_moment": "N m", "actuator_time_constant": "s",
+    "disturbance_moment": "N m",
 }
 """Unit of each numeric field, by the field's name ("" for a factor).
 Fields whose names end in ``_deg`` are in degrees; a coefficient i of
@@ -95,5 +99,6 @@ __all__ = ["FIELD_UNITS", "assignment_text", "path_text", "unit", "value_text"]
 
 
 OBJECTIVE_UNITS = {"total_impulse": "N s", "spring_energy": "J", "core_moment_peak": "N m",
-                   "core_moment_rms": "N m", "max_min_clearance": "m"}
+                   "core_moment_rms": "N m", "max_min_clearance": "m",
+                   "core_attitude_error_peak": "deg"}
 """The unit of each design objective (``[design] objective``)."""

@@ -11,14 +11,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from designer.criteria.history import refined_peaks
-
-ERROR = slice(0, 3)
-RATE = slice(3, 6)
-APPLIED = slice(6, 9)
-COMMAND = slice(9, 12)
-ANGLE = 12
-RATE_MAGNITUDE = 13
-"""Columns of the model's ``control`` function (:data:`designer.model.control.OUTPUTS`)."""
+from designer.model.control import ANGLE, APPLIED, COMMAND, ERROR, RATE, RATE_MAGNITUDE
 
 
 def history(traj, t) -> np.ndarray:
@@ -35,6 +28,19 @@ def _peak(traj, nodes, rows, column) -> tuple[float, float]:
 def _abs_peak(traj, nodes, rows, column) -> tuple[float, float]:
     fun = lambda s: abs(float(history(traj, [s])[0, column]))  # noqa: E731
     return refined_peaks(nodes, np.abs(rows[:, column]), fun)[0]
+
+
+def error_peak_deg(traj, nodes=None) -> float:
+    """The core's peak attitude error angle φ over the window [deg], located
+    between the nodes (the design objective ``core_attitude_error_peak``)."""
+    nodes = traj.nodes() if nodes is None else nodes
+    return math.degrees(_peak(traj, nodes, history(traj, nodes), ANGLE)[1])
+
+
+def rate_error_peak_deg_s(traj, nodes=None) -> float:
+    """The core's peak rate error |ė| over the window [deg/s]."""
+    nodes = traj.nodes() if nodes is None else nodes
+    return math.degrees(_peak(traj, nodes, history(traj, nodes), RATE_MAGNITUDE)[1])
 
 
 def saturation_intervals(traj, nodes, rows, u_max) -> list[dict]:
@@ -84,6 +90,8 @@ def summary(traj, nodes: np.ndarray, excursion_min: float | None) -> dict:
         φ), ``attitude_error_peak_axes_deg`` (largest |e_i| per axis),
         ``rate_error_peak_deg_s`` and its ``_time``, ``control_moment_peak``
         (largest |M_i| applied per axis, N m), ``saturation`` (intervals),
+        ``error_rising_at_end`` (the peak is the window's end and the error
+        still grows there: a later peak may be larger),
         ``permissible_excursion_min_deg``, ``excursion_margin_deg`` (the
         least permissible excursion minus the peak error) and
         ``excursion_verdict``: ``"within"`` or ``"exceeded"`` (or
@@ -92,6 +100,10 @@ def summary(traj, nodes: np.ndarray, excursion_min: float | None) -> dict:
     model = traj.model
     rows = history(traj, nodes)
     t_err, err = _peak(traj, nodes, rows, ANGLE)
+    # the window ends on a rising error: its peak lies beyond the window
+    end = float(traj.end)
+    rising = bool(t_err >= end - 1e-9 and
+                  history(traj, [end])[0, ANGLE] > history(traj, [end - 1e-6])[0, ANGLE])
     t_rate, rate = _peak(traj, nodes, rows, RATE_MAGNITUDE)
     axes = [math.degrees(_abs_peak(traj, nodes, rows, ERROR.start + i)[1]) for i in range(3)]
     moments = [_abs_peak(traj, nodes, rows, APPLIED.start + i)[1] for i in range(3)]
@@ -104,6 +116,7 @@ def summary(traj, nodes: np.ndarray, excursion_min: float | None) -> dict:
         "rate_error_peak_deg_s": math.degrees(rate), "rate_error_peak_time": t_rate,
         "control_moment_peak": moments,
         "saturation": saturation_intervals(traj, nodes, rows, u_max),
+        "error_rising_at_end": rising,
     }
     if excursion_min is None or not math.isfinite(excursion_min):
         out.update(permissible_excursion_min_deg=None, excursion_margin_deg=None,
@@ -114,3 +127,20 @@ def summary(traj, nodes: np.ndarray, excursion_min: float | None) -> dict:
                    excursion_margin_deg=margin,
                    excursion_verdict="within" if margin > 0 else "exceeded")
     return out
+
+
+CSV_COLUMNS = ["e1_deg", "e2_deg", "e3_deg", "rate_error1_deg_s", "rate_error2_deg_s",
+               "rate_error3_deg_s", "M1", "M2", "M3", "u1", "u2", "u3", "error_angle_deg"]
+"""Columns of ``control.csv`` after ``t``: attitude error per axis [deg],
+rate error per axis [deg/s], applied moment and unsaturated command per
+axis [N m], error angle φ [deg] (core body axes)."""
+
+
+def csv_text(times, rows) -> str:
+    """``control.csv``: one row per output sample (docs/control.md)."""
+    deg = np.degrees
+    table = np.column_stack([times, deg(rows[:, ERROR]), deg(rows[:, RATE]), rows[:, APPLIED],
+                             rows[:, COMMAND], deg(rows[:, ANGLE])])
+    lines = [",".join(["t", *CSV_COLUMNS])]
+    lines += [",".join(f"{v:.12g}" for v in row) for row in table]
+    return "\n".join(lines) + "\n"

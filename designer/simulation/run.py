@@ -123,6 +123,12 @@ class SimulationResult:
             atomic_write_text(directory / "trajectory.csv",
                               trajectory_csv(self.times, self.trajectory, TRAJECTORY_COLUMNS)),
         ]
+        if "control" in self.summary["core"]:  # the core's loop (docs/control.md)
+            rows = core_control.history(self.trajectory_solution, self.times)
+            written.append(atomic_write_text(directory / "control.csv",
+                                             core_control.csv_text(self.times, rows)))
+        else:  # not a stale one from an earlier run with a loop
+            (directory / "control.csv").unlink(missing_ok=True)
         if figures:
             from designer.plots.simulation import simulation_figures  # matplotlib only when drawing
 
