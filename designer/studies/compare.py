@@ -487,12 +487,13 @@ def _csv_cell(v) -> str:
         return f"{v:.10g}"
     return str(v)
 
-def _num(v, fmt: str) -> str:
-    return MISSING if v is None else format(v, fmt)
+def _num(v, fmt: str, unit: str = "") -> str:
+    """A table cell: below the noise of ``unit`` as 0 (:mod:`designer.results.numbers`)."""
+    return plain(v, unit, fmt, MISSING)
 
-def _span(lo, hi, fmt: str) -> str:
+def _span(lo, hi, fmt: str, unit: str = "") -> str:
     """``lo`` or ``lo to hi`` when the strap-ons differ in the shown digits."""
-    a, b = format(lo, fmt), format(hi, fmt)
+    a, b = _num(lo, fmt, unit), _num(hi, fmt, unit)
     return a if a == b else f"{a} to {b}"
 
 def _contact_text(c: dict | None) -> str:
@@ -517,12 +518,12 @@ def markdown_cells(criteria: list[str], row: dict) -> list[str]:
     contact = None if row["contact_time_s"] is None else {
         "strapon": row["contact_strapon"], "criterion": row["contact_criterion"],
         "location": row["contact_location"], "time": row["contact_time_s"]}
-    cells += [_contact_text(contact), _num(row["core_moment_peak_Nm"], ".4g"),
-              _num(row["core_moment_rms_Nm"], ".4g"), _num(row["impulse_Ns"], ".6g"),
-              _num(row["spring_energy_J"], ".6g"),
-              _span(row["final_radial_velocity_min_m_s"], row["final_radial_velocity_max_m_s"], ".3f"),
-              _span(row["final_rate_w3_min_rad_s"], row["final_rate_w3_max_rad_s"], ".4f"),
-              _num(row["permissible_excursion_min_deg"], ".3f")]
+    cells += [_contact_text(contact), _num(row["core_moment_peak_Nm"], ".4g", "N m"),
+              _num(row["core_moment_rms_Nm"], ".4g", "N m"), _num(row["impulse_Ns"], ".6g", "N s"),
+              _num(row["spring_energy_J"], ".6g", "J"),
+              _span(row["final_radial_velocity_min_m_s"], row["final_radial_velocity_max_m_s"], ".3f", "m/s"),
+              _span(row["final_rate_w3_min_rad_s"], row["final_rate_w3_max_rad_s"], ".4f", "rad/s"),
+              _num(row["permissible_excursion_min_deg"], ".3f", "deg")]
     return cells
 
 MOMENT_COLUMNS = ("peak core moment (N m)", "RMS core moment (N m)")

@@ -121,3 +121,8 @@ def test_compare_rows_show_each_scenario_value_file_and_no_noise():
     row = next(line for line in lines if short_label(design["scenarios"][0]["values"]) in line)
     assert "e-1" not in row and re.search(r"\s0\s+0\s", row), row
     assert "zone (m)" in lines[len(doc["designs"]) + 1] and "impulse (N s)" in text
+    design["scenarios"][0]["final"][0]["rates"] = [0.0, 0.0, -1e-17]
+    markdown = compare.comparison_markdown(doc)  # the table the report renders: the same rule
+    row = next(r for r in markdown.splitlines() if "thrust.magnitude = 0 N" in r)
+    assert "to 0.0000 |" in row and "-0.0000" not in row, row  # w3 from -1.0073 to 0, not -0
+    assert compare.ZERO_MOMENTS_NOTE in markdown  # 2.6e-12 N m is no moment: no columns of zeros
