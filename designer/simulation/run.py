@@ -18,6 +18,7 @@ from designer.problem.load import as_problem, with_values
 from designer.problem.schema import Problem
 from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json, trajectory_csv
+from designer.results.numbers import number
 from designer.simulation import completion, core_control
 from designer.simulation.metrics import disturbance_summary
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
@@ -96,7 +97,7 @@ class SimulationResult:
         return (f"<p><b>{escape(s['problem'])}</b>: {escape(s['outcome'].upper())} "
                 f"(margin {s['margin']:g} m; {len(self.times)} samples to {s['duration']:g} s; "
                 f"peak mechanism moment on the core "
-                f"{s['core']['peak_disturbance_moment_magnitude']:.4g} N m)</p>"
+                f"{number(s['core']['peak_disturbance_moment_magnitude'], 'N m')})</p>"
                 f"<table><tr><th>strap-on</th>{head}<th>contact</th></tr>{rows}</table>")
 
     def to_dataframe(self):

@@ -111,3 +111,11 @@ def test_solve_without_design_is_a_problem_error():
         designer.solve(REPO / "problems" / "config-a-example1-case1.toml")
     assert err.value.path == "design"
     assert "simulate" in dir(designer) and "solve" in dir(designer)
+
+
+def test_html_prints_a_rings_rounding_as_zero():
+    """A symmetric spring ring's moment on the core cancels to rounding
+    (about 1e-13 N m, kept in summary.json): the notebook shows 0 N m."""
+    ring = designer.simulate(REPO / "problems" / "config-a-springs.toml", estimate_error=False)
+    assert 0 < ring.summary["core"]["peak_disturbance_moment_magnitude"] < 1e-9
+    assert "peak mechanism moment on the core 0 N m)" in ring._repr_html_()
