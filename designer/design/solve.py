@@ -58,6 +58,7 @@ from designer.problem import scenarios as scenario_mod
 from designer.problem.load import as_problem, problem_from_dict
 from designer.problem.paths import editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
+from designer.problem.units import OBJECTIVE_UNITS
 from designer.results import requirements, summaries
 from designer.results.files import atomic_write_text, remove_stale_report, save_document
 from designer.simulation.metrics import moment_rms
@@ -323,8 +324,8 @@ def _multistart(problem, verbose, progress, workers, scheduler) -> DesignResult:
     best = best_start(outcomes)
     result = own
     if best is not None and best > 0:
-        say(f"multistart: start {best} is best ({outcomes[best]['objective']:.6g}); "
-            "re-solving from its optimum")
+        value = f"{outcomes[best]['objective']:.6g} {OBJECTIVE_UNITS.get(spec.objective, '')}".rstrip()
+        say(f"multistart: start {best} is best ({value}); re-solving from its optimum")
         result = _solve_single(problem, verbose, progress, outcomes[best]["variables"])
     result.summary["multistart"] = {
         "starts": outcomes, "best": best, "seed": spec.multistart_seed,
