@@ -69,7 +69,7 @@ def denoise_margin(margin: float, limit: float) -> float:
 
 
 def number(value, unit: str = "", spec: str = ".4g", missing: str = "n/a") -> str:
-    """``value`` as text with its unit: ``6995.32 J``, ``0 N m``.
+    """``value`` as text with its unit: ``41.7572 N m``, ``0 N m``.
 
     Parameters
     ----------
