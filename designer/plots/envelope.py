@@ -11,9 +11,19 @@ import numpy as np
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
+from designer.plots.captions import add_caption, scenario_labels
 from designer.plots.figure import legend_outside, show_or_save
 
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+
+def _scenario_labels(result) -> tuple[list[str], str]:
+    """Short label per scenario and the caption naming their key paths
+    (:func:`designer.plots.captions.scenario_labels`); the result's own
+    labels when it carries no scenario values."""
+    if any(result.scenarios) and all(isinstance(v, dict) for v in result.scenarios):
+        return scenario_labels(result.scenarios)
+    return list(result.labels), ""
 
 
 def _extent(result):
@@ -51,7 +61,10 @@ def _draw_specification(ax, spec, *, points: bool = True):
 
 def plot_envelope(result, *, filename=None):
     """The paper's Fig. 7: each scenario's no-collision boundary, the common
-    safe region, and the specification box and ellipse."""
+    safe region, and the specification box and ellipse; the legend beside
+    the axes names the scenarios by their values, the caption the key
+    paths."""
+    labels, caption = _scenario_labels(result)
     fig, ax = plt.subplots(figsize=(9.5, 5.5))
     a, b = _extent(result)
     common = np.min(result.min_clearance, axis=0)
@@ -61,7 +74,7 @@ def plot_envelope(result, *, filename=None):
         colour = COLOURS[s % len(COLOURS)]
         for k, ln in enumerate(lines):
             ax.plot(ln[:, 0], ln[:, 1], color=colour, lw=1.4,
-                    label=f"boundary, {result.labels[s]}" if k == 0 else None)
+                    label=f"boundary, {labels[s]}" if k == 0 else None)
     spec = result.specification
     if spec and spec.get("status") == "ok":
         verts = spec["polygon"]["vertices"]
@@ -72,8 +85,9 @@ def plot_envelope(result, *, filename=None):
     _labels(ax, result)
     ax.set_title(f"Specification envelope: {result.document['problem']} "
                  f"(margin {result.margin:g} m)")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    legend_outside(ax)
     fig.tight_layout()
+    add_caption(fig, caption)
     return show_or_save(fig, filename)
 
 
@@ -114,6 +128,7 @@ def plot_fields(result, *, filename=None):
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
     S = len(result.scenarios)
+    labels, caption = _scenario_labels(result)
     cols = min(S, 2)
     rows = int(np.ceil(S / cols))
     fig, axs = plt.subplots(rows, cols, figsize=(6.8 * cols, 4.5 * rows), squeeze=False)
@@ -141,7 +156,7 @@ def plot_fields(result, *, filename=None):
         for ln in result.boundaries[s]:
             ax.plot(ln[:, 0], ln[:, 1], "k", lw=1.2)
         _labels(ax, result)
-        ax.set_title(f"{result.labels[s]}: safe {100 * result.safe[s].mean():.0f} %", fontsize=9)
+        ax.set_title(f"{labels[s]}: safe {100 * result.safe[s].mean():.0f} %", fontsize=9)
         fig.colorbar(over, ax=ax, ticks=safe_levels, spacing="proportional", pad=0.02,
                      label="Clearance >= margin (m)")
         fig.colorbar(under, ax=ax, ticks=unsafe_levels, spacing="proportional", pad=0.12,
@@ -151,6 +166,7 @@ def plot_fields(result, *, filename=None):
     fig.suptitle(f"Minimum clearance over the window: {result.document['problem']} "
                  f"(black: clearance = margin {result.margin:g} m)", fontsize=10)
     fig.tight_layout()
+    add_caption(fig, caption)
     return show_or_save(fig, filename)
 
 
@@ -158,6 +174,7 @@ def plot_regions(result, *, filename=None):
     """Per scenario: the safe region and its boundary, with the common
     region and the specification drawn over each."""
     S = len(result.scenarios)
+    labels, caption = _scenario_labels(result)
     cols = min(S, 2)
     rows = int(np.ceil(S / cols))
     fig, axs = plt.subplots(rows, cols, figsize=(6 * cols, 4.5 * rows), squeeze=False)
@@ -172,10 +189,11 @@ def plot_regions(result, *, filename=None):
             ax.plot(ln[:, 0], ln[:, 1], color=COLOURS[s % len(COLOURS)], lw=1.4)
         _draw_specification(ax, result.specification, points=False)
         _labels(ax, result)
-        ax.set_title(f"{result.labels[s]} (blue: safe; green: safe in all)", fontsize=9)
+        ax.set_title(f"{labels[s]} (blue: safe; green: safe in all)", fontsize=9)
     for k in range(S, rows * cols):
         axs[k // cols][k % cols].axis("off")
     fig.tight_layout()
+    add_caption(fig, caption)
     return show_or_save(fig, filename)
 
 

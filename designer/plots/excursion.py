@@ -9,7 +9,41 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
+from designer.plots.captions import add_caption
 from designer.plots.figure import coincident_groups, legend_outside, show_or_save, strapons_text
+
+AXIS_MOST_DEG = 30.0
+"""The ζ axis reaches at most this far [deg], unless the least ζ or the
+required excursion asks for more. An attitude-controlled core turns by a
+few degrees while its strap-ons separate, and ``[design.constraints]
+min_excursion_deg`` is below 90 deg: a permissible excursion of 30 deg or
+more is room to spare, no design information, and a curve climbing to 150
+deg (the end turning away, or a strap-on far from the core) would squeeze
+the interval that matters into the bottom of the axis."""
+
+
+def axis_top(hist, required_deg: float | None = None) -> float:
+    """Top of the ζ axis [deg]: the largest permissible excursion ζ (the
+    lesser of the two ends' excursions, the binding one) of the separating
+    strap-ons over the window, capped at :data:`AXIS_MOST_DEG` (or at three
+    times the least ζ, or 1.5 times ``required_deg``, when larger), with
+    10 % of room; the end curves that climb above it leave the axis.
+
+    Parameters
+    ----------
+    hist : dict
+        The dict of :func:`designer.criteria.excursion.excursion_history`.
+    required_deg : float, optional
+        The permissible excursion the design requires [deg].
+    """
+    cols = [j - 1 for j, e in hist["strapons"].items() if e["separating"]]
+    z = np.degrees(np.asarray(hist["zeta"], dtype=float)[:, cols])
+    z = z[np.isfinite(z)]
+    need = required_deg or 0.0
+    if not z.size:
+        return 1.1 * max(need, 1.0)
+    cap = max(AXIS_MOST_DEG, 3.0 * float(z.min()), 1.5 * need)
+    return 1.1 * max(min(float(z.max()), cap), need, 0.1)
 
 
 def _rot(psi):
@@ -34,17 +68,24 @@ def _history(result_like) -> dict:
     return result_like if isinstance(result_like, dict) else result_like.excursion
 
 
-def plot_excursion(result_like, *, filename=None):
+def plot_excursion(result_like, *, filename=None, required_deg: float | None = None):
     """ζ(t) [deg] of every separating strap-on, and a Fig. 5-style view of
     the strap-on's radial plane at the time of the overall minimum: the
     core (grey), the core turned by ζ about its centre of mass O¹ (dashed),
     the strap-on, and the contact point Q1 reached by the core point Q.
+
+    The ζ axis is set by ζ itself, not by the end curves, and capped
+    (:func:`axis_top`); the caption says how far a curve beyond the axis
+    climbs.
 
     Parameters
     ----------
     result_like : dict or object with an ``excursion`` attribute
         The dict of :func:`designer.criteria.excursion.excursion_history`
         (numbers only; it carries the problem's geometry).
+    required_deg : float, optional
+        The permissible excursion the design requires [deg]
+        (``[design.constraints] min_excursion_deg``), drawn as a line.
     """
     hist = _history(result_like)
     t = hist["times"]
@@ -78,15 +119,35 @@ def plot_excursion(result_like, *, filename=None):
     if not any_limited:
         ax.text(0.5, 0.5, "unlimited excursion throughout", transform=ax.transAxes,
                 ha="center", va="center")
+    if required_deg:
+        ax.axhline(required_deg, color="r", ls="--", lw=1, label=f"required ≥ {required_deg:g}°")
+    top = axis_top(hist, required_deg)
     ax.set_xlabel("Time (s)")
     ax.set_ylabel("Permissible core excursion ζ (deg)")
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, top)
     ax.set_title(f"Permissible core attitude excursion: {hist['problem']}")
     ax.grid(alpha=0.3)
     legend_outside(ax, "below", fontsize=8, ncol=2)
     _geometry_panel(gx, zx, hist, j_min)
     fig.tight_layout()
+    add_caption(fig, _off_axis(ax, top))
     return show_or_save(fig, filename)
+
+
+def _off_axis(ax, top: float) -> str:
+    """The caption: which curves leave the ζ axis, and how far they climb."""
+    out = []
+    for line in ax.get_lines():
+        y = np.asarray(line.get_ydata(), dtype=float)
+        name = line.get_label()
+        if name.startswith("_") or not np.isfinite(y).any() or np.nanmax(y) <= top:
+            continue
+        k = int(np.nanargmax(y))
+        out.append(f"{name} up to {np.nanmax(y):.1f}° at {np.asarray(line.get_xdata())[k]:.3f} s")
+    if not out:
+        return ""
+    return ("Off the axis (set by the permissible excursion ζ, the lesser of the two ends', "
+            f"capped at {AXIS_MOST_DEG:g}°): " + "; ".join(out) + ".")
 
 
 def _geometry_panel(gx, zx, hist, j):

@@ -9,7 +9,7 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.plots.figure import show_or_save
+from designer.plots.figure import legend_outside, show_or_save
 from designer.problem import units
 
 SCATTER_POINTS = 5000
@@ -35,7 +35,7 @@ def plot_clearance_distribution(result, *, filename=None):
     lo, hi = doc["ci95"]
     ax.set_title(f"{doc['problem']}: P(collision) = {doc['p_collision']:.3g} "
                  f"[{lo:.2g}, {hi:.2g}] (95 %), n = {doc['samples']}", fontsize=9)
-    ax.legend(fontsize=8)
+    legend_outside(ax, "below", fontsize=8)
     ax.grid(alpha=0.3)
     s = np.sort(worst)
     F = (np.arange(len(s)) + 1) / len(s)
@@ -111,7 +111,7 @@ def plot_sobol(doc: dict, *, filename=None):
         ax.set_xlabel("Sobol index (share of the variance)")
         ax.set_title(f"Sensitivity of the {title}")
         ax.grid(axis="x", alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
+        legend_outside(ax, "below", fontsize=8, ncol=2)
     fig.suptitle(f"{doc['problem']}: which tolerance matters ({sens['separations']} separations)")
     fig.tight_layout()
     return show_or_save(fig, filename)

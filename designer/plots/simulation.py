@@ -21,8 +21,11 @@ def simulation_figures(result, directory: Path, animate: bool = False) -> list[P
     jobs.append((directory / "projection.png",
                  lambda f: projection.plot_projection(result, filename=f)))
     if result.excursion is not None:
+        design = result.problem.design
+        required = design.constraints.min_excursion_deg if design is not None else None
         jobs.append((directory / "excursion.png",
-                     lambda f: excursion.plot_excursion(result.excursion, filename=f)))
+                     lambda f: excursion.plot_excursion(result.excursion, filename=f,
+                                                        required_deg=required)))
     if animate:
         jobs.append((directory / "separation.gif",
                      lambda f: projection.animate_separation(result, filename=f)))

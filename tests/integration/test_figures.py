@@ -132,7 +132,7 @@ def test_symmetric_ring_disturbance_says_zero():
     result = designer.simulate(problem, estimate_error=False)
     assert 0 < result.summary["core"]["peak_disturbance_moment_magnitude"] < 1e-6
     fig = disturbance.plot_disturbance(result)
-    force, moment = fig.axes
+    force, moment = _full_window_panels(fig)  # beside them, the zoom on the springs' stroke
     assert moment.get_lines() == []
     assert any(t.get_text() == "zero (symmetric ring): |M| < 1e-6 N m" for t in moment.texts)
     assert [ln.get_label() for ln in force.get_lines()] == ["F1"]
@@ -140,9 +140,15 @@ def test_symmetric_ring_disturbance_says_zero():
     plt.close(fig)
     weak = designer.simulate(problem, estimate_error=False, values={"strapons.spring_force_factor.1": 0.9})
     fig = disturbance.plot_disturbance(weak)
-    assert [ln.get_label() for ln in fig.axes[1].get_lines()] == ["M3"]  # planar: pitch only
-    assert [t.get_text() for t in fig.axes[1].texts] == ["M1, M2: zero, < 1e-6 N m"]
+    moment = _full_window_panels(fig)[1]
+    assert [ln.get_label() for ln in moment.get_lines()] == ["M3"]  # planar: pitch only
+    assert [t.get_text() for t in moment.texts] == ["M1, M2: zero, < 1e-6 N m"]
     plt.close(fig)
+
+
+def _full_window_panels(fig) -> list:
+    """The panels of a figure's first column (the whole window)."""
+    return [ax for ax in fig.axes if ax.get_subplotspec().colspan.start == 0]
 
 
 def test_six_strapon_snapshots_draw_the_neighbour_hit():
