@@ -341,12 +341,33 @@ def _print_simulation(summary: dict, out: Path) -> None:
           + (f"{peak:.4g} N m at {core['peak_disturbance_moment_time']:.4f} s" if peak >= ZERO_MOMENT else
              "0 N m" if peak == 0.0 else
              f"0 N m (below {ZERO_MOMENT:g} N m: the ring's reactions cancel to rounding)"))
+    if core.get("control") is not None:
+        _print_control(core["control"])
     integ = summary["integration"]
     if integ.get("position_error_estimate_m") is not None:
         print(f"  integration: {integ['steps']} steps, position error <= "
               f"{integ['position_error_estimate_m']:.2g} m")
     _print_requirements(summary)
     print(f"  written to {out}/")
+
+
+def _print_control(c: dict) -> None:
+    """The core's control loop in a simulation summary (docs/control.md)."""
+    from designer.model.metrics import ZERO_MOMENT
+
+    moments = ", ".join("0" if abs(v) < ZERO_MOMENT else f"{v:.4g}" for v in c["control_moment_peak"])
+    print(f"  core under its control loop: peak attitude error {c['attitude_error_peak_deg']:.4g} deg "
+          f"at {c['attitude_error_peak_time']:.4f} s, peak rate error {c['rate_error_peak_deg_s']:.4g} "
+          f"deg/s, peak control moment [{moments}] N m")
+    if c.get("error_rising_at_end"):
+        print("  the core's error still rises when the window ends: a later peak may be larger "
+              "(lengthen problem.duration to see it)")
+    for sat in c["saturation"]:
+        print(f"  actuator saturated on axis {sat['axis']} from {sat['start']:.4f} to {sat['end']:.4f} s")
+    if c.get("excursion_margin_deg") is not None:
+        print(f"  peak error against the least permissible excursion "
+              f"{c['permissible_excursion_min_deg']:.4g} deg: {c['excursion_verdict'].upper()} "
+              f"(margin {c['excursion_margin_deg']:.4g} deg)")
 
 
 def _print_requirements(document: dict) -> None:

@@ -71,7 +71,9 @@ import casadi as ca
 import numpy as np
 
 from designer import criteria as clearance
+from designer.criteria import excursion
 from designer.criteria import passage as passage_criterion
+from designer.model.control import ANGLE
 from designer.model.dynamics import CORE_STATES, STRAPON_STATES
 from designer.model.rotations import rot_x
 from designer.model.symmetry import Reduction, whole_ring
@@ -102,6 +104,12 @@ SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release
 """Parameters that :func:`designer.simulation.trajectory.schedule` reads for the time events."""
 MOMENT = "core_moment"
 """Internal channel name of the core moment (observed as -|M|, a minimum)."""
+CORE_ERROR = "core_error"
+"""Internal channel name of the core's attitude error angle φ under its
+control loop (observed as -φ, a minimum; docs/control.md)."""
+EXCURSION = "excursion"
+"""Internal channel name of the core's permissible excursion ζ per strap-on
+(:mod:`designer.criteria.excursion`; observed with a loop, a minimum)."""
 PASSAGE = "aft_passage"
 """Internal channel name of :mod:`designer.criteria.passage` (positive once a
 strap-on is past the vehicle's aft end): observed for the completion test."""
@@ -150,6 +158,12 @@ class BatchResult:
         True where no criterion falls below the margin in the window but
         the separation was not over when it ended
         (:mod:`designer.batch.completion`); None when not tested.
+    core_error_peak : ndarray (n,) or None
+        With ``[core.control]`` and ``core_control``: the peak attitude
+        error angle of the core over the window [rad].
+    excursion_min : ndarray (n,) or None
+        Likewise: the least permissible excursion over the separating
+        strap-ons and the window [rad] (inf where unlimited).
     """
 
     criteria: list
@@ -162,6 +176,16 @@ class BatchResult:
     core_moment_peak: np.ndarray | None = None
     passage_final: np.ndarray | None = None
     inconclusive: np.ndarray | None = None
+    core_error_peak: np.ndarray | None = None
+    excursion_min: np.ndarray | None = None
+
+    @property
+    def excursion_exceeded(self) -> np.ndarray | None:
+        """True where the core's peak error reaches its least permissible
+        excursion (n,), with a loop tracked; else None."""
+        if self.core_error_peak is None or self.excursion_min is None:
+            return None
+        return self.core_error_peak >= self.excursion_min
 
     @property
     def n(self) -> int:
@@ -207,14 +231,16 @@ class BatchResult:
             np.concatenate([getattr(r, name) for r in parts])  # noqa: E731
         return BatchResult(first.criteria, first.strapons, cat("min_clearance"), cat("min_time"),
                            cat("first_below"), first.margin, cat("final_clearance"),
-                           joined("core_moment_peak"), joined("passage_final"), joined("inconclusive"))
+                           joined("core_moment_peak"), joined("passage_final"), joined("inconclusive"),
+                           joined("core_error_peak"), joined("excursion_min"))
 
     def take(self, index) -> "BatchResult":
         sub = lambda d: {c: v[index] for c, v in d.items()}  # noqa: E731
         part = lambda v: None if v is None else v[index]  # noqa: E731
         return BatchResult(self.criteria, self.strapons, sub(self.min_clearance), sub(self.min_time),
                            sub(self.first_below), self.margin, sub(self.final_clearance),
-                           part(self.core_moment_peak), part(self.passage_final), part(self.inconclusive))
+                           part(self.core_moment_peak), part(self.passage_final), part(self.inconclusive),
+                           part(self.core_error_peak), part(self.excursion_min))
 
 def _nan_none(v):
     return None if np.isnan(v) else float(v)
@@ -331,6 +357,10 @@ class BatchEvaluator:
     core_moment : bool
         Also track the peak magnitude of the mechanism's moment on the core
         (sampled and refined like a clearance); zero without springs.
+    core_control : bool
+        With ``[core.control]``: also track the core's peak attitude error
+        and its least permissible excursion (``core_error_peak``,
+        ``excursion_min``; ignored without a loop).
     passage : bool
         Also observe :mod:`designer.criteria.passage`, for the completion
         test (:mod:`designer.batch.completion`); ``passage_final`` of the
@@ -344,7 +374,7 @@ class BatchEvaluator:
     def __init__(self, problem, criteria=None, *, margin: float | None = None,
                  step: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                  threads: int = 2, chunk: int = CHUNK, reduce: bool = True,
-                 core_moment: bool = False, passage: bool = False):
+                 core_moment: bool = False, passage: bool = False, core_control: bool = False):
 
         self.problem = problem
         self.compiled = compiled_model(problem)
@@ -359,6 +389,11 @@ class BatchEvaluator:
         self.core_moment = bool(core_moment)
         # observed channels: the criteria, then -|M_core| (a minimum like them)
         self.channels = self.criteria + ([MOMENT] if self.core_moment and self.model.springs else [])
+        self.core_control = bool(core_control) and self.model.control is not None
+        if self.core_control:
+            self.channels += [CORE_ERROR, EXCURSION]
+            self._excursion_function = self.compiled.functions.get(excursion.NAME) or \
+                excursion.build(self.model)
         self.passage = bool(passage)
         self.mask_after_passage = False
         if self.passage:
@@ -837,6 +872,14 @@ class BatchEvaluator:
                 past = self._passage_function(xe, t, p, mode)
                 rows += [past[j - 1] for j in self._evaluated_strapons()]
                 continue
+            if name == CORE_ERROR:
+                phi = self.model.functions["control"](xe, t, p, mode)[ANGLE]
+                rows += [-phi] * len(self._evaluated_strapons())
+                continue
+            if name == EXCURSION:
+                zeta = self._excursion_function(xe, t, p, mode)[0]
+                rows += [zeta[j - 1] for j in self._evaluated_strapons()]
+                continue
             c = self._criterion_functions[name](xe, t, p, mode)
             c = c[0] if isinstance(c, (list, tuple)) else c
             rows += [c[j - 1] for j in self._evaluated_strapons()]
@@ -1078,7 +1121,15 @@ class BatchEvaluator:
                 c = C[:, :, r]
                 if past is not None and name in self.criteria:
                     c = np.where(past[:, :, r - ci * nS], MASKED, c)
-                cmin, tmin, first = refine_samples(t, c, seg, self.margin)
+                if name == EXCURSION:
+                    # ζ jumps between "unlimited" and finite values and has
+                    # kinks where its binding event changes: a parabola
+                    # through a jump would dive far below both samples, so
+                    # the least sample is the minimum (as dense as the clearances')
+                    i = np.argmin(c, axis=1)
+                    cmin, tmin, first = c.min(axis=1), t[np.arange(len(c)), i], np.full(len(c), np.nan)
+                else:
+                    cmin, tmin, first = refine_samples(t, c, seg, self.margin)
                 mins.append(cmin)
                 tms.append(tmin)
                 firsts.append(first)
@@ -1225,7 +1276,16 @@ def _scatter(parts, n, ev) -> BatchResult:
         passed = finals.pop(PASSAGE)
         for d in (mins, tms, firsts):
             d.pop(PASSAGE)
-    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment, passed)
+    error = least = None
+    if ev.core_control:
+        error = -mins.pop(CORE_ERROR)[:, 0]
+        zeta = mins.pop(EXCURSION)
+        least = excursion.to_numeric(zeta.min(axis=1))
+        for d in (tms, firsts, finals):
+            d.pop(CORE_ERROR)
+            d.pop(EXCURSION)
+    return BatchResult(list(ev.criteria), strapons, mins, tms, firsts, ev.margin, finals, moment, passed,
+                       None, error, least)
 
 def _roots(t, d, c, r, i) -> np.ndarray:
     """Zeros of the samples ``d[c, :, r]`` at times ``t[c]`` between
@@ -1291,9 +1351,15 @@ def _store(out: BatchResult | None, result: BatchResult, rows: np.ndarray, done:
                            for c, v in result.final_clearance.items()},
                           None if result.core_moment_peak is None else np.full(n, np.nan),
                           None if result.passage_final is None else
-                          np.full((n,) + result.passage_final.shape[1:], np.nan))
+                          np.full((n,) + result.passage_final.shape[1:], np.nan),
+                          None,
+                          None if result.core_error_peak is None else np.full(n, np.nan),
+                          None if result.excursion_min is None else np.full(n, np.nan))
     if result.core_moment_peak is not None:
         out.core_moment_peak[rows[done]] = result.core_moment_peak[done]
+    for name in ("core_error_peak", "excursion_min"):
+        if getattr(result, name) is not None:
+            getattr(out, name)[rows[done]] = getattr(result, name)[done]
     if result.passage_final is not None:
         out.passage_final[rows[done]] = result.passage_final[done]
     for k in names:

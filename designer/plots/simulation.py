@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from designer.plots import clearance, disturbance, excursion, projection, snapshots, tips, zone
+from designer.plots import clearance, core_control, disturbance, excursion, projection, snapshots, tips, zone
 
 
 def simulation_figures(result, directory: Path, animate: bool = False) -> list[Path]:
@@ -32,6 +32,9 @@ def simulation_figures(result, directory: Path, animate: bool = False) -> list[P
     if result.problem.mechanism.type == "springs":
         jobs.append((directory / "core_disturbance.png",
                      lambda f: disturbance.plot_disturbance(result, filename=f)))
+    if "control" in result.summary["core"]:  # the core's loop (docs/control.md)
+        jobs.append((directory / "core_control.png",
+                     lambda f: core_control.plot_core_control(result, filename=f)))
     return _draw(jobs)
 
 

@@ -21,6 +21,8 @@ CAPTIONS = {
     "snapshots": "Planar snapshots of the falling strap-on (paper Fig. 6)",
     "separation": "Animation of the separation",
     "core_disturbance": "Force and moment of the mechanism on the core",
+    "core_control": "The core under its control loop: attitude error against the permissible "
+                    "excursion, and the control moment against its limits",
     "design_variables": "Design variables: start and optimum within their bounds",
     "design_clearance": "Re-simulated clearance of the optimum, per scenario and criterion",
     "design_core_moment": "Moment of the mechanism on the core, per scenario",

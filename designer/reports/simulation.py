@@ -102,10 +102,31 @@ def _core(doc: dict) -> list[list[str]]:
         ("least permissible core excursion at t (s)",
          given(core.get("permissible_excursion_min_time"), ".4f")),
         ("least permissible core excursion set by strap-on", core.get("permissible_excursion_strapon")),
+        *_control(core.get("control")),
         ("integration steps", integ.get("steps")),
         ("position error bound (m)", integ.get("position_error_estimate_m")),
         ("integration method", integ.get("method")),
     ])
+
+
+def _control(c: dict | None) -> list[tuple]:
+    """The core's control loop rows (docs/control.md), none under ideal control."""
+    if c is None:
+        return []
+    saturated = ", ".join(f"axis {s['axis']} {s['start']:.3f}-{s['end']:.3f} s" for s in c["saturation"])
+    return [
+        ("core attitude error, peak (deg)", given(c["attitude_error_peak_deg"], ".4g")),
+        ("core attitude error peak at t (s)",
+         fmt(c["attitude_error_peak_time"], ".4f") + (" (still rising when the window ends)"
+                                                      if c.get("error_rising_at_end") else "")),
+        ("core rate error, peak (deg/s)", given(c["rate_error_peak_deg_s"], ".4g")),
+        ("control moment, peak per axis (N m)",
+         ", ".join("0" if abs(v) < ZERO_MOMENT else format(v, ".4g") for v in c["control_moment_peak"])),
+        ("actuator saturation", saturated or "none"),
+        ("peak error against the least permissible excursion",
+         f"{c['excursion_verdict']}" + (f" (margin {c['excursion_margin_deg']:.4g} deg)"
+                                        if c.get("excursion_margin_deg") is not None else "")),
+    ]
 
 
 def shape(folder: Path, doc: dict) -> dict:

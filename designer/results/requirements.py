@@ -30,6 +30,8 @@ _CONSTRAINTS = {  # [design.constraints] key -> (name, unit, sense)
     "max_final_rate": ("body rate at the window's end", "rad/s", "<="),
     "max_core_moment": ("peak core moment", "N m", "<="),
     "min_excursion_deg": ("permissible core excursion", "deg", ">="),
+    "max_core_attitude_error_deg": ("peak core attitude error", "deg", "<="),
+    "max_core_rate_error_deg_s": ("peak core rate error", "deg/s", "<="),
 }
 
 
@@ -67,6 +69,14 @@ def of_simulation(summary: dict) -> list[dict]:
         least, j, t = min(values, key=lambda v: v[0])
         rows.append(requirement(f"clearance ({c})", float(least), margin, "m", ">=",
                                 f"strap-on {j}" + (f" at {t:.4f} s" if t is not None else "")))
+    control = (summary.get("core") or {}).get("control")
+    if control is not None and control.get("permissible_excursion_min_deg") is not None:
+        # docs/control.md: the core's peak error within its least permissible excursion
+        rising = "; the error still rises when the window ends" if control.get("error_rising_at_end") else ""
+        rows.append(requirement("core attitude error within the permissible excursion",
+                                float(control["attitude_error_peak_deg"]),
+                                float(control["permissible_excursion_min_deg"]), "deg", "<=",
+                                f"peak at {control['attitude_error_peak_time']:.4f} s{rising}"))
     rows.append(_completion(summary.get("outcome"), (summary.get("completion") or {}).get("reason")))
     return ordered(rows)
 

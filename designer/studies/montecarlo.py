@@ -136,14 +136,20 @@ class MonteCarloResult:
                 *[f"min_clearance_{c}_m" for c in crit], *[f"min_clearance_time_{c}_s" for c in crit],
                 "worst_clearance_m", "collision", "core_moment_peak_Nm"]
         n = self.document["samples"]
+        extra = []
+        if "core_error_peak" in self.arrays:  # the core's loop (docs/control.md)
+            cols += ["core_error_peak_deg", "excursion_min_deg", "excursion_exceeded"]
+            extra = [np.degrees(self.arrays["core_error_peak"]), np.degrees(self.arrays["excursion_min"]),
+                     (self.arrays["core_error_peak"] >= self.arrays["excursion_min"]).astype(float)]
         table = np.column_stack([np.arange(n), *[self.values[p] for p in paths],
                                  *[self.arrays[f"min_{c}"] for c in crit],
                                  *[self.arrays[f"time_{c}"] for c in crit],
                                  self.arrays["worst"],
                                  (self.arrays["worst"] < self.document["margin"]).astype(float),
-                                 self.arrays["core_moment_peak"]])
+                                 self.arrays["core_moment_peak"], *extra])
         lines = [",".join(cols)]
-        fmt = ["%d"] + ["%.10g"] * (table.shape[1] - 3) + ["%d", "%.10g"]
+        fmt = ["%d"] + ["%.10g"] * (table.shape[1] - 3 - len(extra)) + ["%d", "%.10g"] + \
+            ["%.10g", "%.10g", "%d"][:len(extra)]
         for row in table:
             lines.append(",".join(f % v for f, v in zip(fmt, row)))
         return "\n".join(lines) + "\n"
@@ -211,9 +217,11 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     job = {"problem": data, "source": problem.source, "criteria": criteria,
            "margin": problem.clearance.margin, "seed": seed, "samples": n, "block": int(block),
            "reduce": _reducible(spec), "threads": engine.threads}
+    if problem.core.control is not None:  # the core's loop: its error and P(excursion exceeded)
+        job["control"] = True
 
     evaluator = BatchEvaluator(problem, criteria, core_moment=True, threads=engine.threads,
-                               reduce=job["reduce"], passage=True)
+                               reduce=job["reduce"], passage=True, core_control=bool(job.get("control")))
     if step is None:
         step = evaluator.choose_step(spec.draw(seed, 0, min(n, STEP_SAMPLES)))
     evaluator.step = job["step"] = float(step)
@@ -223,7 +231,7 @@ def montecarlo(problem: Problem, *, samples: int | None = None, seed: int | None
     setup = time.perf_counter() - start_time
 
     blocks = math.ceil(n / block)
-    arrays = _empty_arrays(criteria, n)
+    arrays = _empty_arrays(criteria, n, bool(job.get("control")))
     done = np.zeros(blocks, dtype=bool)
     store = None
     if checkpoint is not None:
@@ -279,7 +287,7 @@ def _check_saved(count: int, saved: dict, arrays: dict, blocks: int, block: int)
     if count:
         rows = np.repeat(done, block)[:n]
         for name, a in saved.items():
-            if name.startswith(("min_", "core_moment")) and not np.all(np.isfinite(a[rows])):
+            if name.startswith(("min_", "core_moment", "core_error")) and not np.all(np.isfinite(a[rows])):
                 return f"'{name}' holds NaN or inf in finished blocks"
             if name.startswith("time_") and not np.all(a[rows] >= 0):
                 return f"'{name}' holds negative times in finished blocks"
@@ -301,6 +309,9 @@ def _block_task(job: dict, b: int) -> dict:
     # clear in the window is not clear until the separation is over
     out = {"core_moment_peak": res.core_moment_peak,
            "inconclusive": inconclusive(ev, ev.parameter_matrix(values), res).astype(float)}
+    if res.core_error_peak is not None:
+        out["core_error_peak"] = res.core_error_peak
+        out["excursion_min"] = res.excursion_min
     for c in job["criteria"]:
         mins = res.min_clearance[c]
         col = np.argmin(mins, axis=1)
@@ -318,7 +329,8 @@ def _worker_evaluator(job: dict):
 
         problem = problem_from_dict(job["problem"], source=job["source"])
         ev = BatchEvaluator(problem, job["criteria"], core_moment=True, threads=job["threads"],
-                            reduce=job["reduce"], step=job["step"], passage=True)
+                            reduce=job["reduce"], step=job["step"], passage=True,
+                            core_control=bool(job.get("control")))
         _EVALUATORS.clear()  # one job at a time per process
         _EVALUATORS[job["key"]] = ev
     return ev
@@ -332,8 +344,11 @@ def _store_block(arrays: dict, start: int, result: dict) -> None:
 def _block_length(b: int, block: int, n: int) -> int:
     return max(0, min(n, (b + 1) * block) - b * block)
 
-def _empty_arrays(criteria, n) -> dict:
+def _empty_arrays(criteria, n, control: bool = False) -> dict:
     out = {"core_moment_peak": np.full(n, np.nan), "inconclusive": np.full(n, np.nan)}
+    if control:  # the core's peak error and least permissible excursion [rad]
+        out["core_error_peak"] = np.full(n, np.nan)
+        out["excursion_min"] = np.full(n, np.nan)
     for c in criteria:
         for k in ("min", "time", "first"):
             out[f"{k}_{c}"] = np.full(n, np.nan)
@@ -393,6 +408,8 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
         "dispersions": spec.describe()["quantities"],
         "correlation": spec.describe().get("correlation", []),
     }
+    if "core_error_peak" in arrays:
+        doc["core_control"] = _control_statistics(arrays, n)
     if skipped:
         doc["criteria_not_sampled"] = {
             c: "no symbolic form for the batch evaluator; evaluated on the worst cases only"
@@ -403,6 +420,20 @@ def _result(problem, spec, job, arrays, values, skipped, n_worst) -> MonteCarloR
     worst_doc, files = _worst_cases(problem, job, values, arrays, n_worst)
     doc["worst_cases"] = worst_doc
     return MonteCarloResult(problem, doc, values, arrays, files)
+
+def _control_statistics(arrays: dict, n: int) -> dict:
+    """``montecarlo.json``'s ``core_control``: the core's peak attitude error
+    [deg] and the probability that it reaches the least permissible
+    excursion (docs/control.md), beside P(collision)."""
+    error = np.degrees(arrays["core_error_peak"])
+    exceeded = arrays["core_error_peak"] >= arrays["excursion_min"]  # inf: unlimited, never
+    k = int(exceeded.sum())
+    return {"attitude_error_peak_deg": {"unit": "deg", "mean": float(error.mean()),
+                                        "std": float(error.std()), "max": float(error.max()),
+                                        "quantiles": _quantiles(error)},
+            "excursion_exceeded": k, "p_excursion_exceeded": k / n,
+            "ci95_excursion_exceeded": list(clopper_pearson(k, n))}
+
 
 def _quantiles(v: np.ndarray) -> dict:
     return {f"{q:g}": float(np.quantile(v, q)) for q in QUANTILES}
@@ -513,6 +544,13 @@ def print_montecarlo(doc: dict, out: Path) -> None:
     m = doc["core_moment_peak"]
     print(f"  peak core moment: mean {number(m['mean'], 'N m')}, 99 % {number(m['quantiles']['0.99'], 'N m')}, "
           f"max {number(m['max'], 'N m')}")
+    cc = doc.get("core_control")
+    if cc is not None:
+        e, (lo3, hi3) = cc["attitude_error_peak_deg"], cc["ci95_excursion_exceeded"]
+        print(f"  core attitude error (closed loop): mean {e['mean']:.4g} deg, 99 % "
+              f"{e['quantiles']['0.99']:.4g} deg, max {e['max']:.4g} deg; P(excursion exceeded) = "
+              f"{cc['p_excursion_exceeded']:.4g} ({cc['excursion_exceeded']} of {doc['samples']}), "
+              f"95 % [{lo3:.3g}, {hi3:.3g}]")
     for w in doc["worst_cases"][:3]:
         sim = ", ".join(f"{c} {v:.4f}" for c, v in w["simulated_min_clearance"].items())
         print(f"  worst sample {w['sample']}: {sim} m ({w['outcome']}) -> {w['file']}")
