@@ -38,6 +38,19 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                       extra=("--no-progress",))),
     ("config-a-spring-design", _run("solve", "config-a-spring-design", out="config-a-spring-design",
                                     extra=("--no-progress",))),
+    # the core under its control loop (docs/control.md)
+    ("config-a-thruster-control", _run("solve", "config-a-thruster-control", out="config-a-thruster-control",
+                                       extra=("--no-progress",))),
+    ("config-a-thruster-control-optimum", _run("simulate", "results/config-a-thruster-control/design.toml",
+                                               out="config-a-thruster-control-optimum")),
+    ("config-a-thruster-control-montecarlo", _run("montecarlo", "results/config-a-thruster-control/design.toml",
+                                                  out="config-a-thruster-control-montecarlo",
+                                                  extra=("--no-progress",))),
+    ("config-a-spring-control", _run("solve", "config-a-spring-control", out="config-a-spring-control",
+                                     extra=("--no-progress",))),
+    ("comparison-control", _run("compare", "results/config-a-thruster-design/design.toml",
+                                "results/comparison-control/ideal-design-under-control.toml",
+                                "results/config-a-thruster-control/design.toml", out="comparison-control")),
     ("six-strapon-spring-design", _run("solve", "six-strapon-spring-design", out="six-strapon-spring-design",
                                        extra=("--no-progress",))),
     ("eight-strapon-spring-design", _run("solve", "eight-strapon-spring-design",
@@ -63,6 +76,31 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                     extra=("--method", "subset"))),
 ]
 """(result folder, command line) of every bundled result, in running order."""
+
+UNDER_CONTROL = RESULTS / "comparison-control" / "ideal-design-under-control.toml"
+"""The ideal-control thruster optimum with the loop of config-a-thruster-control
+added: how that design fares when the core is not held (written before the
+comparison that reads it, :func:`write_under_control`)."""
+
+
+def write_under_control() -> None:
+    """Write :data:`UNDER_CONTROL`: ``results/config-a-thruster-design/design.toml``
+    (the optimum under ideal control) with the ``[core.control]`` table of
+    ``problems/config-a-thruster-control.toml`` and its own name."""
+    import tomlkit
+
+    design = tomlkit.parse((RESULTS / "config-a-thruster-design" / "design.toml").read_text())
+    loop = tomlkit.parse((PROBLEMS / "config-a-thruster-control.toml").read_text())["core"]["control"]
+    design["core"]["control"] = loop
+    design["problem"]["name"] = "ideal-design-under-control"
+    design["problem"]["description"] = ("The thruster optimum under ideal control "
+                                        "(results/config-a-thruster-design/design.toml) with the core "
+                                        "under the loop of problems/config-a-thruster-control.toml.")
+    UNDER_CONTROL.parent.mkdir(parents=True, exist_ok=True)
+    text = "# Written by python -m designer.examples (write_under_control); do not edit.\n" + \
+        tomlkit.dumps(design)
+    UNDER_CONTROL.write_text(text)
+
 
 REPORTS = ["comparison-example1", "config-a-example1-case1", "config-a-spring-design",
            "config-a-thruster-design", "config-a-thruster-montecarlo", "six-strapon-spring-design"]
@@ -95,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     timing: dict[str, float] = {}
     failed = []
     for name, command in chosen:
+        if name == "comparison-control":
+            write_under_control()
         print(f"[examples] designer {' '.join(command)}", file=sys.stderr, flush=True)
         start = time.perf_counter()
         code = cli.main(command)

@@ -279,7 +279,9 @@ def scenario_entry(sim, values: dict, criteria: list[str]) -> dict:
         ``core_moment``: {``peak``, ``rms``} [N m], None values when not
         modelled; ``impulse`` [N s] and ``spring_energy`` [J] (None when
         the mechanism has none); ``final`` (:func:`final_motion`);
-        ``permissible_excursion`` (:func:`permissible_excursion`).
+        ``permissible_excursion`` (:func:`permissible_excursion`);
+        ``core_attitude_error_deg``: the core's peak attitude error under
+        its ``[core.control]`` loop [deg], None under ideal control.
     """
     s = sim.summary
     effort = mechanism_effort(sim)
@@ -295,6 +297,7 @@ def scenario_entry(sim, values: dict, criteria: list[str]) -> dict:
         "spring_energy": effort["spring_energy"],
         "final": final_motion(s),
         "permissible_excursion": permissible_excursion(s),
+        "core_attitude_error_deg": (s["core"].get("control") or {}).get("attitude_error_peak_deg"),
     }
 
 def least_clearances(summary: dict, criteria: list[str]) -> dict:
@@ -427,7 +430,8 @@ def csv_columns(criteria: list[str]) -> list[str]:
         cols += [f"final_rate_w{i}_min_rad_s", f"final_rate_w{i}_max_rad_s"]
     cols += ["final_rate_magnitude_max_rad_s", "permissible_excursion_min_deg",
              "permissible_excursion_time_s", "permissible_excursion_strapon",
-             "design_worst_min_clearance_m", "design_robustness_margin_m"]
+             "design_worst_min_clearance_m", "design_robustness_margin_m",
+             "core_attitude_error_peak_deg"]
     return cols
 
 def table_rows(document: dict) -> list[dict]:
@@ -466,7 +470,8 @@ def _row(criteria: list[str], design: dict, sc: dict) -> dict:
                 "permissible_excursion_time_s": exc["time"],
                 "permissible_excursion_strapon": exc["strapon"],
                 "design_worst_min_clearance_m": design["robustness"]["worst_min_clearance"],
-                "design_robustness_margin_m": design["robustness"]["robustness_margin"]})
+                "design_robustness_margin_m": design["robustness"]["robustness_margin"],
+                "core_attitude_error_peak_deg": sc.get("core_attitude_error_deg")})
     return row
 
 def comparison_csv(document: dict) -> str:
@@ -507,7 +512,8 @@ def markdown_header(criteria: list[str]) -> list[str]:
             + [f"{c} min clearance (m) at t (s)" for c in criteria]
             + ["first contact (clearance < margin)", "peak core moment (N m)", "RMS core moment (N m)",
                "impulse (N s)", "spring energy (J)", "final radial velocity (m/s)",
-               "final pitch rate w3 (rad/s)", "min permissible core excursion (deg)"])
+               "final pitch rate w3 (rad/s)", "min permissible core excursion (deg)",
+               CONTROL_COLUMN])
 
 def markdown_cells(criteria: list[str], row: dict) -> list[str]:
     """One row of the markdown table as text cells."""
@@ -523,8 +529,14 @@ def markdown_cells(criteria: list[str], row: dict) -> list[str]:
               _num(row["spring_energy_J"], ".6g", "J"),
               _span(row["final_radial_velocity_min_m_s"], row["final_radial_velocity_max_m_s"], ".3f", "m/s"),
               _span(row["final_rate_w3_min_rad_s"], row["final_rate_w3_max_rad_s"], ".4f", "rad/s"),
-              _num(row["permissible_excursion_min_deg"], ".3f", "deg")]
+              _num(row["permissible_excursion_min_deg"], ".3f", "deg"),
+              "ideal control" if row["core_attitude_error_peak_deg"] is None
+              else _num(row["core_attitude_error_peak_deg"], ".4g", "deg")]
     return cells
+
+CONTROL_COLUMN = "peak core attitude error (deg)"
+"""The markdown table's column of the core's loop (docs/control.md), left out
+when every design has ideal control."""
 
 MOMENT_COLUMNS = ("peak core moment (N m)", "RMS core moment (N m)")
 """The markdown table's core-moment columns, left out when every run's
@@ -545,8 +557,10 @@ def markdown_table(document: dict) -> tuple[list[str], list[list[str]], bool]:
     cells = [markdown_cells(crit, row) for row in rows]
     zero = all(row["core_moment_peak_Nm"] is None or row["core_moment_peak_Nm"] < ZERO_MOMENT
                for row in rows)
-    if zero:
-        keep = [i for i, h in enumerate(header) if h not in MOMENT_COLUMNS]
+    ideal = all(row["core_attitude_error_peak_deg"] is None for row in rows)
+    drop = (MOMENT_COLUMNS if zero else ()) + ((CONTROL_COLUMN,) if ideal else ())
+    if drop:
+        keep = [i for i, h in enumerate(header) if h not in drop]
         header = [header[i] for i in keep]
         cells = [[c[i] for i in keep] for c in cells]
     return header, cells, zero
