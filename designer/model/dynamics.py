@@ -27,6 +27,12 @@ State (all in SI units):
   (:mod:`designer.model.control`): its attitude is then integrated, not
   prescribed.
 
+With ``[aerodynamics]`` every body with coefficients takes its isolated
+aerodynamic force and moment (:mod:`designer.model.aerodynamics`): the
+strap-ons from their release, the core from t = 0 (its translation, and
+its rotation under ``[core.control]``). Without it the model is built
+exactly as before: no term is added.
+
 Newton's law is integrated in the C frame, which is the paper's Eq. 1
 (written in body axes, with the ε v ω term) rotated into C. Eq. 2 (Euler)
 is integrated in body axes. A strap-on not yet released is not integrated:
@@ -42,7 +48,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from designer.model import control, forces, geometry
+from designer.model import aerodynamics, control, forces, geometry
 from designer.model.rotations import (
     angles_321,
     quat_constant_rate,
@@ -64,6 +70,7 @@ from designer.model.state import (
     strapon_block,
     within,
 )
+from designer.problem.aerodynamics import COEFFICIENTS
 from designer.problem.paths import numeric_leaves, problem_data
 
 DEG = math.pi / 180
@@ -158,7 +165,14 @@ class SeparationModel:
         ``disturbance(x, t, p, mode) -> [F; M]`` mechanism reaction on the
         core in core body axes [N, N m] (Eqs. 14a, 14b),
         ``poses(x, t, p, mode) -> (N+1)x12`` position and ``R_CB`` of every
-        body (for numeric geometry such as collision libraries).
+        body (for numeric geometry such as collision libraries); with
+        ``[core.control]`` ``control(x, t, p, mode)``
+        (:data:`designer.model.control.OUTPUTS`); with ``[aerodynamics]``
+        ``aerodynamics(x, t, p, mode) -> (N+1)x9`` each body's incidence,
+        dynamic pressure and load
+        (:data:`designer.model.aerodynamics.LOAD_COLUMNS`; zeros for a body
+        without coefficients; a strap-on's row before its release is the
+        load it would take, which acts from its release).
     """
 
     def __init__(self, problem):
@@ -174,6 +188,7 @@ class SeparationModel:
         self.n_table = len(table.time) if table is not None else 0
         self.modes = ModeLayout(self.n, len(self.springs), len(self.thrusters), self.n_table)
         self.control = problem.core.control
+        self.aero = problem.aerodynamics
         self.nx = CORE_STATES + STRAPON_STATES * self.n + (CONTROL_STATES if self.control else 0)
 
         values = numeric_leaves(problem_data(problem))
@@ -317,6 +332,54 @@ class SeparationModel:
         return out
 
     # ------------------------------------------------------------------
+    # aerodynamics (designer.model.aerodynamics)
+
+    def _aero_coefficients(self, key: str) -> aerodynamics.BodyCoefficients | None:
+        """Body ``key``'s (``core`` or ``strapons``) coefficients as
+        symbols, or None when it has none (or there is no [aerodynamics])."""
+        spec = getattr(self.aero, key, None) if self.aero is not None else None
+        if spec is None:
+            return None
+        base = f"aerodynamics.{key}"
+        par = lambda name: self.par(f"{base}.{name}")  # noqa: E731
+        table = None
+        if spec.table is not None:
+            tb, t = f"{base}.table", spec.table
+            na, nb = len(t.alpha_deg), len(t.beta_deg)
+            grid = lambda name: [[self.par(f"{tb}.{name}.{i}.{k}") for k in range(nb)]  # noqa: E731
+                                 for i in range(na)]
+            table = ([self.par(f"{tb}.alpha_deg.{i}") for i in range(na)],
+                     [self.par(f"{tb}.beta_deg.{k}") for k in range(nb)],
+                     [grid(name) if getattr(t, name) is not None else None for name in COEFFICIENTS])
+        return aerodynamics.BodyCoefficients(
+            par("reference_area"), par("reference_length"), self.vec(f"{base}.moment_reference_point"),
+            [par(f"{name}0") for name in COEFFICIENTS],
+            par("CN_alpha"), par("CY_beta"), par("Cm_alpha"), par("Cn_beta"), par("Cmq"), par("Cnr"),
+            table)
+
+    def aero_load(self, body: Body, key: str):
+        """Force [N] and moment about the centre of mass [N m], body axes,
+        and the :data:`designer.model.aerodynamics.LOAD_COLUMNS` row of
+        ``body`` with the coefficients of ``key`` (``core`` or
+        ``strapons``); None when that body has none."""
+        c = self._aero_coefficients(key)
+        if c is None:
+            return None
+        a = "aerodynamics"
+        speed = self.par(f"{a}.speed")
+        air = speed * aerodynamics.free_stream_direction(self.par(f"{a}.alpha_deg") * DEG,
+                                                         self.par(f"{a}.beta_deg") * DEG)
+        return aerodynamics.loads(c, body.R, body.w, body.v, air, self.par(f"{a}.q"), speed)
+
+    def aero_rows(self, xe, t, mode):
+        """Rows of the ``aerodynamics`` function for bodies 0..N."""
+        rows = []
+        for j, b in enumerate(self.bodies(xe, t, mode)):
+            load = self.aero_load(b, "core" if j == 0 else "strapons")
+            rows.append((load[2] if load is not None else ca.SX.zeros(len(aerodynamics.LOAD_COLUMNS))).T)
+        return ca.vertcat(*rows)
+
+    # ------------------------------------------------------------------
     # mechanism
 
     def _spring_law(self, k: int, deflection):
@@ -402,6 +465,9 @@ class SeparationModel:
         for j in range(1, self.n + 1):
             b = bodies[j]
             F_b, M_b = self.strapon_body_loads(bodies, j, mode)
+            load = self.aero_load(b, "strapons") if self.aero is not None else None
+            if load is not None:
+                F_b, M_b = F_b + load[0], M_b + load[1]
             F_c = ca.mtimes(b.R, F_b)
             for k in range(len(self.springs)):
                 _, S, nu = springs[j, k]
@@ -413,9 +479,13 @@ class SeparationModel:
             w_dot = (M_b - ca.cross(w, I * w)) / I
             rel = mode[self.modes.released(j)]
             parts.append(rel * ca.vertcat(b.v, F_c / m, quat_derivative(b.q, w), w_dot))
+        load = self.aero_load(core, "core") if self.aero is not None else None
+        if load is not None:
+            F_core = F_core + ca.mtimes(core.R, load[0])
         core_dot = ca.vertcat(core.v, F_core / self.par("core.mass"))
         if self.control is not None:
-            parts.append(self._control_derivative(xe, t, mode, bodies, springs))
+            parts.append(self._control_derivative(xe, t, mode, bodies, springs,
+                                                  None if load is None else load[1]))
         return ca.vertcat(core_dot, *parts)
 
     # ------------------------------------------------------------------
@@ -446,13 +516,20 @@ class SeparationModel:
         u_sat = control.saturate(u, c["u_max"])
         return e, rate, angle, u, u_sat, control.applied_moment(block[7:10], u_sat, c["tau"])
 
-    def _control_derivative(self, xe, t, mode, bodies, springs):
+    def _control_derivative(self, xe, t, mode, bodies, springs, M_aero=None):
+        """d/dt of the loop's block; the core's disturbance is the springs'
+        reaction (Eq. 14b), the constant ``disturbance_moment`` and, with
+        ``[aerodynamics.core]``, the core's aerodynamic moment ``M_aero``
+        about its centre of mass [N m, body axes]."""
         c = self._control_parameters()
         block = xe[self.control_slice()]
         e, _, _, _, u_sat, _ = self._control_law(xe, t, mode, bodies)
         _, M_mech = self._core_reaction(bodies, springs)
+        M_dist = M_mech + c["disturbance"]
+        if M_aero is not None:
+            M_dist = M_dist + M_aero
         return control.block_derivative(block[0:4], bodies[0].w, block[7:10], e, u_sat, c["tau"],
-                                        c["inertia"], M_mech + c["disturbance"])
+                                        c["inertia"], M_dist)
 
     def control_outputs(self, xe, t, mode):
         """The loop's row (:data:`designer.model.control.OUTPUTS`): e [rad],
@@ -542,6 +619,8 @@ class SeparationModel:
         }
         if self.control is not None:
             fns["control"] = ca.Function("control", [x, t, p, mode], [self.control_outputs(xe, t, mode)])
+        if self.aero is not None:
+            fns["aerodynamics"] = ca.Function("aerodynamics", [x, t, p, mode], [self.aero_rows(xe, t, mode)])
         for j in self.separating:
             fns[f"release_{j}"] = ca.Function(
                 f"release_{j}", [x, t, p, mode, impulsive], [self.release(x, t, mode, j, impulsive)])

@@ -33,8 +33,21 @@ from designer.problem.vehicle import PER_STRAPON_DEFAULTS
 PER_STRAPON = tuple(f"strapons.{key}" for key in PER_STRAPON_DEFAULTS)
 """Key-path stems of the per-strap-on values (one entry per strap-on)."""
 
-SYMMETRY_BREAKING = tuple(f"{stem}." for stem in PER_STRAPON) + ("core.rates.", "core.attitude_table.")
-"""Key-path prefixes whose values can break the ring's symmetry."""
+SYMMETRY_BREAKING = tuple(f"{stem}." for stem in PER_STRAPON) + ("core.rates.", "core.attitude_table.",
+                                                                  "aerodynamics.")
+"""Key-path prefixes whose values can break the ring's symmetry (the free
+stream's direction, and the core's lateral load, can make the strap-ons
+see different flows)."""
+
+
+def aerodynamic_loads(model, P) -> bool:
+    """Whether any case of ``P`` (a parameter vector, or rows of them)
+    loads the bodies aerodynamically (``[aerodynamics]`` with q > 0). The
+    ring is then not reduced by its turns: the free stream's incidence, or
+    the core's own lateral force, makes the strap-ons see different flows
+    (a mirror plane is still checked numerically by :func:`orbits`)."""
+    index = getattr(model, "index", {}).get("aerodynamics.q")
+    return index is not None and bool(np.any(np.asarray(P)[..., index] != 0.0))
 
 
 def breaks_symmetry(path: str) -> bool:
@@ -46,8 +59,11 @@ def ring_turns(model, p_values) -> set[int]:
     """Turns ``s`` (0 < s < N, in places of the ring) that map every
     strap-on onto one with the same own values and the same role, at the
     parameter vector ``p_values`` of ``model``
-    (:class:`designer.model.dynamics.SeparationModel`)."""
+    (:class:`designer.model.dynamics.SeparationModel`); none under
+    aerodynamic loads (:func:`aerodynamic_loads`)."""
     n = model.n
+    if aerodynamic_loads(model, p_values):
+        return set()
     keys = [_own(model, p_values, j) for j in range(1, n + 1)]
     return {s for s in range(1, n) if all(keys[i] == keys[(i + s) % n] for i in range(n))}
 
@@ -84,6 +100,9 @@ def whole_ring(model, P: np.ndarray) -> Reduction:
         return Reduction(False, "the core follows an attitude table")
     if getattr(model, "control", None) is not None:
         return Reduction(False, "the core's attitude is closed-loop ([core.control])")
+    if aerodynamic_loads(model, P):
+        return Reduction(False, "aerodynamic loads ([aerodynamics], q > 0): the strap-ons may see "
+                                "different flows")
     rates = [model.index[f"core.rates.{i}"] for i in range(3)]
     if np.any(P[:, rates] != 0.0):
         return Reduction(False, "the core rotates (core.rates != 0)")

@@ -10,7 +10,7 @@ from typing import NoReturn
 import numpy as np
 
 from designer.errors import ProblemError
-from designer.problem import dispersions, envelope, limits, reliability, scenarios
+from designer.problem import aerodynamics, dispersions, envelope, limits, reliability, scenarios
 from designer.problem.paths import numeric_leaves, problem_data
 from designer.problem.schema import Problem
 from designer.problem.suggest import not_a_key
@@ -39,6 +39,7 @@ def check_semantics(p: Problem, raw: dict) -> None:
     _check_attitude_table(p, fail)
     _check_ring(p, fail)
     _check_mechanism(p, raw.get("mechanism", {}), fail)
+    aerodynamics.check(p.aerodynamics, fail)
     scenarios.check(p, fail)
     envelope.check(p, fail)
     dispersions.parse(p, fail)

@@ -47,6 +47,13 @@ GAIN = Limit(1e14, "N m/rad", "an attitude gain: inertia 1e10 kg m^2 at 100 rad/
              "rate gain (N m s/rad) and the integral gain (N m/(rad s))")
 FREQUENCY = Limit(200.0, "rad/s", "an attitude loop's bandwidth is a few rad/s; beyond 200 the "
                   "integrator's steps follow the loop, not the separation")
+DYNAMIC_PRESSURE = Limit(1e6, "Pa", "launch vehicles reach their max-q at 30 to 80 kPa")
+AIRSPEED = Limit(1e4, "m/s", "orbital speed is 7.8 km/s")
+MACH = Limit(50.0, "", "re-entry speeds are about Mach 30")
+AREA = Limit(1e4, "m^2", "a launch vehicle's cross-section is under 100 m^2")
+SMALLEST_AREA = Limit(1e-6, "m^2", "a reference area below a square millimetre is no body's")
+COEFFICIENT = Limit(1e4, "", "aerodynamic coefficients are of order 1 to 10; rate-damping "
+                    "derivatives of slender bodies on their diameter reach 1e3")
 SCALE = Limit(1e12, "", "a design variable's typical magnitude, in its key's unit: beyond every "
               "limit above")
 
@@ -63,6 +70,10 @@ THRUSTERS = Limit(16, "thrusters per strap-on", "real designs use 1 to 4")
 TIP_PAIRS = Limit(64, "tip pairs", "each pair is one more clearance function per strap-on")
 TABLE_ROWS = Limit(1000, "rows", "a table at 1 ms over a second; each row is a branch of the "
                    "compiled model")
+AERO_AXIS = Limit(64, "points", "an axis of an aerodynamic table: wind-tunnel grids have 5 to 30 "
+                  "incidences")
+AERO_GRID = Limit(1024, "grid points", "an aerodynamic table's alpha points times beta points: each "
+                  "point is a term of every body's load in the compiled model")
 POLYNOMIAL = Limit(10, "coefficients", "degree 9 already fits any measured spring")
 SCENARIOS = Limit(1000, "scenarios", "each scenario multiplies the work of a design, an "
                   "envelope or a comparison")

@@ -20,6 +20,7 @@ from pydantic import PrivateAttr
 
 from designer.errors import ProblemError
 from designer.problem import dispersions
+from designer.problem.aerodynamics import Aerodynamics
 from designer.problem.design import Design
 from designer.problem.envelope import Envelope
 from designer.problem.scenarios import Scenarios
@@ -41,6 +42,7 @@ class Problem(StrictModel):
     strapons: Strapons
     mechanism: Mechanism
     clearance: Clearance = Clearance()
+    aerodynamics: Aerodynamics | None = None  # absent: vacuum (docs/aerodynamics.md)
     design: Design | None = None
     scenarios: Scenarios | None = None
     envelope: Envelope | None = None

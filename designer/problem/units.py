@@ -31,6 +31,11 @@ FIELD_UNITS: dict[str, str] = {
     "kp": "N m/rad", "kd": "N m s/rad", "ki": "N m/(rad s)", "bandwidth_rad_s": "rad/s",
     "damping_ratio": "", "max_moment": "N m", "actuator_time_constant": "s",
     "disturbance_moment": "N m",
+    # [aerodynamics] (docs/aerodynamics.md)
+    "q": "Pa", "speed": "m/s", "mach": "", "reference_area": "m^2", "reference_length": "m",
+    "moment_reference_point": "m", "CA0": "", "CY0": "", "CN0": "", "Cl0": "", "Cm0": "", "Cn0": "",
+    "CN_alpha": "1/rad", "CY_beta": "1/rad", "Cm_alpha": "1/rad", "Cn_beta": "1/rad",
+    "Cmq": "", "Cnr": "", "CA": "", "CY": "", "CN": "", "Cl": "", "Cm": "", "Cn": "",
 }
 """Unit of each numeric field, by the field's name ("" for a factor).
 Fields whose names end in ``_deg`` are in degrees; a coefficient i of

@@ -37,10 +37,12 @@ def _numeric_fields(model, seen=()) -> set[str]:
 def test_every_numeric_field_of_the_vehicle_has_a_unit():
     """Every numeric field of the physics sections has a unit in the table."""
     fields = set()
-    for section in ("problem", "core", "strapons", "mechanism", "clearance"):
-        fields |= _numeric_fields(Problem.model_fields[section].annotation)
+    for section in ("problem", "core", "strapons", "mechanism", "clearance", "aerodynamics"):
+        for model in _leaf_types(Problem.model_fields[section].annotation):  # a section or None
+            if isinstance(model, type) and issubclass(model, BaseModel):
+                fields |= _numeric_fields(model)
     assert {"mass", "magnitude", "stiffness", "burn", "cant_deg", "force_polynomial", "deflection",
-            "angles_deg", "margin"} <= fields
+            "angles_deg", "margin", "q", "CN_alpha", "CN"} <= fields
     for name in fields:
         unit(f"x.{name}.0")  # raises KeyError when the table misses it
 

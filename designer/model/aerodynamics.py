@@ -1,0 +1,172 @@
+"""Aerodynamic loads of isolated bodies, written once with CasADi
+operations (issue 26, phase 1; docs/aerodynamics.md, docs/conventions.md
+"Aerodynamic loads").
+
+Every body's load follows from its velocity relative to the air. The C
+frame moves with the vehicle's velocity at separation, ``V∞ d`` relative
+to the air (no wind), so a body whose centre of mass moves at ``v``
+relative to C (C axes) has the air-relative velocity ``V∞ d + v``; in its
+body axes ``(u, v, w) = R_CBᵀ (V∞ d + v)``, and its
+
+* angle of attack ``α = atan2(w, u)`` and sideslip
+  ``β = atan2(v, √(u² + w²))`` (= asin(v/V)) [rad],
+* dynamic pressure ``q_b = ½ ρ V² = q V² / V∞²`` [Pa] (ρ = 2 q / V∞²).
+
+Its coefficients (:func:`coefficients`) give, in body axes,
+
+* the force ``F = q_b S (−C_A, C_Y, −C_N)`` [N],
+* the moment about the moment reference point
+  ``q_b S l (C_l, C_m, C_n)`` [N m], and about the centre of mass
+  ``M = q_b S l (C_l, C_m, C_n) + r_ref × F``.
+
+The vehicle's direction at separation, in C axes, is
+``d = (cos α∞ cos β∞, sin β∞, sin α∞ cos β∞)``: the vehicle's own α∞, β∞
+by the same definitions, the core's body frame coinciding with C at t = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+
+DEG = math.pi / 180
+
+LOAD_COLUMNS = ("alpha", "beta", "dynamic_pressure", "force_1", "force_2", "force_3",
+                "moment_1", "moment_2", "moment_3")
+"""Columns of one body's row of the model's ``aerodynamics`` function:
+α, β [rad], q_b [Pa], the force [N] and the moment about the centre of
+mass [N m] in body axes."""
+
+
+@dataclass(frozen=True)
+class BodyCoefficients:
+    """One body's aerodynamic data as symbols (or numbers).
+
+    Attributes
+    ----------
+    area, length : scalar
+        Reference area S [m²] and length l [m].
+    reference_point : SX 3
+        Moment reference point in the body frame, from the centre of mass [m].
+    constant : list of 6 scalars
+        C_A0, C_Y0, C_N0, C_l0, C_m0, C_n0.
+    CN_alpha, CY_beta, Cm_alpha, Cn_beta : scalar
+        Static derivatives [1/rad].
+    Cmq, Cnr : scalar
+        Rate damping, per unit of ``ω2 l / (2V)`` and ``ω3 l / (2V)``.
+    table : tuple or None
+        ``(alpha_deg, beta_deg, values)``: the axes [deg] and, for each of
+        C_A, C_Y, C_N, C_l, C_m, C_n in that order, its values (a list of
+        rows over α of values over β) or None when the table leaves it out.
+    """
+
+    area: Any
+    length: Any
+    reference_point: Any
+    constant: list
+    CN_alpha: Any
+    CY_beta: Any
+    Cm_alpha: Any
+    Cn_beta: Any
+    Cmq: Any
+    Cnr: Any
+    table: tuple | None = None
+
+
+def free_stream_direction(alpha, beta):
+    """Unit vector of the vehicle's velocity relative to the air, C axes,
+    from its angle of attack and sideslip [rad] at separation."""
+    return ca.vertcat(ca.cos(alpha) * ca.cos(beta), ca.sin(beta), ca.sin(alpha) * ca.cos(beta))
+
+
+def incidence(u):
+    """α, β [rad] and the speed [m/s] of an air-relative velocity ``u``
+    (body axes, m/s)."""
+    alpha = ca.atan2(u[2], u[0])
+    beta = ca.atan2(u[1], ca.sqrt(u[0] ** 2 + u[2] ** 2))
+    return alpha, beta, ca.norm_2(u)
+
+
+def hat_weights(x, axis) -> list:
+    """Weights of linear interpolation at ``x`` on the increasing ``axis``
+    (numbers or symbols): each point's hat function, ``x`` clipped to the
+    axis (the end values held beyond it). They sum to 1; one point has
+    weight 1."""
+    n = len(axis)
+    if n == 1:
+        return [1.0]
+    xc = ca.fmin(ca.fmax(x, axis[0]), axis[-1])
+    rise = [(xc - axis[i - 1]) / (axis[i] - axis[i - 1]) for i in range(1, n)]   # points 1..n-1
+    fall = [(axis[i + 1] - xc) / (axis[i + 1] - axis[i]) for i in range(n - 1)]  # points 0..n-2
+    return ([ca.fmax(0, fall[0])] + [ca.fmax(0, ca.fmin(rise[i - 1], fall[i])) for i in range(1, n - 1)]
+            + [ca.fmax(0, rise[-1])])
+
+
+def bilinear(wa: list, wb: list, rows) -> Any:
+    """``Σ_i Σ_k wa_i wb_k rows[i][k]``: a table's value from the weights
+    of its two axes (:func:`hat_weights`)."""
+    out = 0
+    for i, row in enumerate(rows):
+        inner = 0
+        for k, value in enumerate(row):
+            inner = inner + wb[k] * value
+        out = out + wa[i] * inner
+    return out
+
+
+def coefficients(c: BodyCoefficients, alpha, beta, rates, speed) -> list:
+    """The six coefficients C_A, C_Y, C_N, C_l, C_m, C_n at the body's
+    incidence α, β [rad], body rates [rad/s] and air speed V [m/s]:
+    constants, derivatives, the table (bilinear over α, β in degrees) and
+    the rate damping."""
+    CA0, CY0, CN0, Cl0, Cm0, Cn0 = c.constant
+    out = [CA0, CY0 + c.CY_beta * beta, CN0 + c.CN_alpha * alpha, Cl0, Cm0 + c.Cm_alpha * alpha,
+           Cn0 + c.Cn_beta * beta]
+    if c.table is not None:
+        alpha_axis, beta_axis, values = c.table
+        wa = hat_weights(alpha / DEG, alpha_axis)
+        wb = hat_weights(beta / DEG, beta_axis)
+        for i, rows in enumerate(values):
+            if rows is not None:
+                out[i] = out[i] + bilinear(wa, wb, rows)
+    scale = c.length / (2 * speed)
+    out[4] = out[4] + c.Cmq * rates[1] * scale
+    out[5] = out[5] + c.Cnr * rates[2] * scale
+    return out
+
+
+def loads(c: BodyCoefficients, R, w, v, air, q, speed):
+    """A body's aerodynamic force and moment about its centre of mass.
+
+    Parameters
+    ----------
+    c : BodyCoefficients
+    R : SX 3x3
+        Body-to-C rotation ``R_CB``.
+    w : SX 3
+        Body rates in body axes [rad/s].
+    v : SX 3
+        Velocity of its centre of mass relative to C, C axes [m/s].
+    air : SX 3
+        The C frame's velocity relative to the air, ``V∞ d``, C axes [m/s].
+    q, speed : scalar
+        Free-stream dynamic pressure [Pa] and speed V∞ [m/s].
+
+    Returns
+    -------
+    F, M : SX 3
+        Force [N] and moment about the centre of mass [N m], body axes.
+    row : SX 9
+        :data:`LOAD_COLUMNS`: α, β [rad], q_b [Pa], F, M.
+    """
+    u = ca.mtimes(R.T, air + v)
+    alpha, beta, V = incidence(u)
+    q_b = q * (V / speed) ** 2
+    CA, CY, CN, Cl, Cm, Cn = coefficients(c, alpha, beta, w, V)
+    qS = q_b * c.area
+    F = qS * ca.vertcat(-CA, CY, -CN)
+    M = qS * c.length * ca.vertcat(Cl, Cm, Cn) + ca.cross(c.reference_point, F)
+    return F, M, ca.vertcat(alpha, beta, q_b, F, M)
