@@ -39,7 +39,6 @@ def check_semantics(p: Problem, raw: dict) -> None:
     _check_attitude_table(p, fail)
     _check_ring(p, fail)
     _check_mechanism(p, raw.get("mechanism", {}), fail)
-    aerodynamics.check(p.aerodynamics, fail)
     scenarios.check(p, fail)
     envelope.check(p, fail)
     dispersions.parse(p, fail)
@@ -47,6 +46,7 @@ def check_semantics(p: Problem, raw: dict) -> None:
         _check_design(p, fail)
         reliability.check(p, fail)
     _check_tips(p, fail)
+    aerodynamics.check(p.aerodynamics, fail)
 
 
 def _check_window(p: Problem, fail: Fail) -> None:

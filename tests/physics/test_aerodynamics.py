@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 
 import designer
 from designer.errors import ProblemError
-from designer.model.symmetry import whole_ring
+from designer.model.symmetry import orbits, whole_ring
 from designer.simulation import core_control
 from tests.conftest import problem_dict, to_toml, variant
 
@@ -253,13 +253,26 @@ def test_core_moment_joins_the_loop_as_a_disturbance():
 def test_aerodynamic_loads_keep_the_batch_from_reducing_the_ring():
     """A free stream at incidence makes the strap-ons see different flows:
     the batch evaluator must integrate every strap-on (q > 0), and may
-    reduce the ring again at q = 0."""
+    reduce the ring again at q = 0; the design NLP keeps only the mirror
+    planes under which the model is symmetric."""
     from designer.simulation.trajectory import compiled_model
 
     model = compiled_model(_pitching(60.0e3, -5.0)).model
     P = np.stack([model.p_nominal, model.parameter_vector({"aerodynamics.q": 0.0})])
     assert not whole_ring(model, P).symmetric
     assert whole_ring(model, P[1:]).symmetric
+    # the design NLP's orbits: no turn under q > 0; the pitch plane
+    # (X_C1, X_C3) maps strap-on 1 (azimuth 0) onto 2 (180 deg) under an
+    # angle of attack, checked on the right-hand side, but not under sideslip
+    # (the pitch increment θ2 of the black box is not mirror-symmetric: off)
+    level = {"mechanism.delta_angle_deg.1": 0.0}
+    turned = orbits(model, model.parameter_vector({**level, "aerodynamics.q": 0.0}))
+    assert turned[2].r == 1 and turned[2].turn == 1
+    pitched = orbits(model, model.parameter_vector({**level, "aerodynamics.alpha_deg": 5.0}))
+    assert pitched[2].r == 1 and pitched[2].turn == 0 and pitched[2].mirror == pytest.approx(math.pi / 2)
+    slipped = orbits(model, model.parameter_vector({**level, "aerodynamics.alpha_deg": 5.0,
+                                                    "aerodynamics.beta_deg": 2.0}))
+    assert slipped[2].r == 2
 
 
 # --------------------------------------------------------------------------
