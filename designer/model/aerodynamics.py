@@ -34,6 +34,10 @@ import casadi as ca
 
 DEG = math.pi / 180
 
+MIN_SPEED = 1e-3
+"""m/s: the air speed the rate damping's l / (2V) is taken at, at least (a
+body at rest in the air has no load, q_b = 0, and a finite one)."""
+
 LOAD_COLUMNS = ("alpha", "beta", "dynamic_pressure", "force_1", "force_2", "force_3",
                 "moment_1", "moment_2", "moment_3")
 """Columns of one body's row of the model's ``aerodynamics`` function:
@@ -132,7 +136,7 @@ def coefficients(c: BodyCoefficients, alpha, beta, rates, speed) -> list:
         for i, rows in enumerate(values):
             if rows is not None:
                 out[i] = out[i] + bilinear(wa, wb, rows)
-    scale = c.length / (2 * speed)
+    scale = c.length / (2 * ca.fmax(speed, MIN_SPEED))
     out[4] = out[4] + c.Cmq * rates[1] * scale
     out[5] = out[5] + c.Cnr * rates[2] * scale
     return out

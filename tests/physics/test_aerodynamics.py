@@ -361,3 +361,26 @@ def test_table_interpolation_is_bilinear_and_holds_its_end_values():
         assert float(f(x, y)) == pytest.approx(float(scipy_f(list(inside))[0]), rel=1e-14)
     one = ca.Function("g", [a], [bilinear(hat_weights(a, [2.0]), [1.0], [[7.0]])])
     assert float(one(-100.0)) == 7.0 and float(one(100.0)) == 7.0
+
+
+def test_batch_evaluator_agrees_with_the_simulator():
+    """The batch evaluator (envelopes, Monte Carlo) steps the same model:
+    over q and the vehicle's angle of attack its zone minima are the
+    simulator's to 1e-5 m (its RK4 tolerance; measured 2e-6 m), with every
+    strap-on integrated (no symmetry reduction under q > 0)."""
+    from designer.batch.evaluator import BatchEvaluator
+
+    p = variant("config-a-example1-case1", {
+        "clearance.criteria": ["zone"], "clearance.tips": None, "aerodynamics": {
+            "q": 40.0e3, "speed": 1200.0, "alpha_deg": 2.0, "core": _zero_body(CA0=0.3),
+            "strapons": _zero_body(CA0=0.4, CN_alpha=2.0, CY_beta=-2.0, Cm_alpha=-4.0, Cn_beta=4.0,
+                                   Cmq=-200.0, Cnr=-200.0)}})
+    cases = [{"aerodynamics.q": q, "aerodynamics.alpha_deg": a}
+             for q, a in ((0.0, 0.0), (40.0e3, 2.0), (60.0e3, 6.0), (60.0e3, -4.0))]
+    evaluator = BatchEvaluator(p, threads=1)
+    batch = evaluator.evaluate(cases).min_clearance["zone"]
+    assert not evaluator.reduction.symmetric
+    sim = np.array([[s["min_clearance"]["zone"] for s in
+                     designer.simulate(p, values=c, estimate_error=False).summary["strapons"]] for c in cases])
+    assert np.abs(batch - sim).max() <= 1e-5
+    assert sim[1].min() > sim[0].min() + 0.02  # m: the loads do change the clearance
