@@ -343,6 +343,8 @@ def _print_simulation(summary: dict, out: Path) -> None:
              f"0 N m (below {ZERO_MOMENT:g} N m: the ring's reactions cancel to rounding)"))
     if core.get("control") is not None:
         _print_control(core["control"])
+    if summary.get("aerodynamics") is not None:
+        _print_aerodynamics(summary)
     integ = summary["integration"]
     if integ.get("position_error_estimate_m") is not None:
         print(f"  integration: {integ['steps']} steps, position error <= "
@@ -368,6 +370,21 @@ def _print_control(c: dict) -> None:
         print(f"  peak error against the least permissible excursion "
               f"{c['permissible_excursion_min_deg']:.4g} deg: {c['excursion_verdict'].upper()} "
               f"(margin {c['excursion_margin_deg']:.4g} deg)")
+
+
+def _print_aerodynamics(summary: dict) -> None:
+    """The free stream and the peak aerodynamic loads in a simulation
+    summary (docs/aerodynamics.md)."""
+    a = summary["aerodynamics"]
+    print(f"  free stream: q = {a['q']:.6g} Pa, V = {a['speed']:.6g} m/s, rho = {a['density']:.4g} kg/m^3, "
+          f"alpha = {a['alpha_deg']:g} deg, beta = {a['beta_deg']:g} deg")
+    bodies = [("core", summary["core"].get("aerodynamics"))]
+    bodies += [(f"strap-on {s['number']}", s.get("aerodynamics")) for s in summary["strapons"]]
+    for name, e in bodies:
+        if e is not None:
+            print(f"  peak aerodynamic load on the {name}: {e['peak_force_magnitude']:.4g} N at "
+                  f"{e['peak_force_time']:.4f} s, {e['peak_moment_magnitude']:.4g} N m at "
+                  f"{e['peak_moment_time']:.4f} s")
 
 
 def _print_requirements(document: dict) -> None:

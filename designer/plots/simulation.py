@@ -4,7 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from designer.plots import clearance, core_control, disturbance, excursion, projection, snapshots, tips, zone
+from designer.plots import (
+    aerodynamic_loads,
+    clearance,
+    core_control,
+    disturbance,
+    excursion,
+    projection,
+    snapshots,
+    tips,
+    zone,
+)
 
 
 def simulation_figures(result, directory: Path, animate: bool = False) -> list[Path]:
@@ -35,6 +45,11 @@ def simulation_figures(result, directory: Path, animate: bool = False) -> list[P
     if "control" in result.summary["core"]:  # the core's loop (docs/control.md)
         jobs.append((directory / "core_control.png",
                      lambda f: core_control.plot_core_control(result, filename=f)))
+    if result.summary.get("aerodynamics") is not None:  # docs/aerodynamics.md
+        jobs.append((directory / "aerodynamic_loads.png",
+                     lambda f: aerodynamic_loads.plot_aerodynamic_loads(result, filename=f)))
+    else:  # not a stale one from an earlier run with [aerodynamics]
+        (directory / "aerodynamic_loads.png").unlink(missing_ok=True)
     return _draw(jobs)
 
 

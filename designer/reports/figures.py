@@ -23,6 +23,8 @@ CAPTIONS = {
     "core_disturbance": "Force and moment of the mechanism on the core",
     "core_control": "The core under its control loop: attitude error against the permissible "
                     "excursion, and the control moment against its limits",
+    "aerodynamic_loads": "Aerodynamic force and moment on each body (isolated load and proximity "
+                         "increments), with their peaks",
     "design_variables": "Design variables: start and optimum within their bounds",
     "design_clearance": "Re-simulated clearance of the optimum, per scenario and criterion",
     "design_core_moment": "Moment of the mechanism on the core, per scenario",

@@ -58,7 +58,7 @@ class _Kind:
 
 
 _SIMULATION_FIGURES = {"clearance", "zone", "tips", "projection", "excursion", "snapshots",
-                       "separation", "core_disturbance", "core_control"}
+                       "separation", "core_disturbance", "core_control", "aerodynamic_loads"}
 
 KINDS = (
     _Kind("simulation", "Simulation", "summary.json", ("summary.json", "trajectory.csv"),

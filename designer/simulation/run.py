@@ -19,7 +19,7 @@ from designer.problem.schema import Problem
 from designer.results import requirements
 from designer.results.files import atomic_write_text, remove_stale_report, to_json, trajectory_csv
 from designer.results.numbers import number
-from designer.simulation import completion, core_control
+from designer.simulation import aerodynamic_loads, completion, core_control
 from designer.simulation.metrics import disturbance_summary
 from designer.simulation.trajectory import RTOL, Trajectory, compiled_model, integrate
 
@@ -285,6 +285,12 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float,
         entry.update(entries["strapons"][entry["number"]])
     if model.control is not None:
         summary["core"]["control"] = core_control.summary(traj, nodes, exc["min"])
+    if model.aero is not None:  # docs/aerodynamics.md
+        summary["aerodynamics"] = aerodynamic_loads.free_stream(model, traj.p)
+        peaks = aerodynamic_loads.summary(traj, nodes)
+        summary["core"]["aerodynamics"] = peaks["core"]
+        for entry in strapons:
+            entry["aerodynamics"] = peaks["strapons"][entry["number"]]
     summary["requirements"] = requirements.of_simulation(summary)
     boundary = None
     if "zone" in clearances:

@@ -67,7 +67,9 @@ def test_zero_dynamic_pressure_is_the_vacuum_to_the_last_bit(name):
     for criterion, c in vacuum.clearances.items():
         assert np.array_equal(c.clearance, air.clearances[criterion].clearance), criterion
     assert vacuum.summary["outcome"] == air.summary["outcome"]
-    assert vacuum.summary["strapons"] == air.summary["strapons"]
+    assert vacuum.summary["strapons"] == [{k: v for k, v in e.items() if k != "aerodynamics"}
+                                          for e in air.summary["strapons"]]
+    assert all(e["aerodynamics"]["peak_force_magnitude"] == 0.0 for e in air.summary["strapons"])
     rows = air.trajectory_solution.evaluate("aerodynamics", air.times)[0]
     assert np.all(rows[:, :, 2:] == 0.0)  # q_b, F, M: no load at all
 

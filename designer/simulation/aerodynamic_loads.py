@@ -1,0 +1,109 @@
+"""What the air did in a simulated separation (issue 26, phase 2a;
+docs/aerodynamics.md): the free stream and, per body, the peak magnitudes
+of its aerodynamic force and moment, located in continuous time between
+the history's nodes as the disturbance peaks are
+(:func:`designer.criteria.history.refined_peaks`).
+
+The loads are the model's ``aerodynamics`` function
+(:data:`designer.model.aerodynamics.LOAD_COLUMNS`): each body's force [N]
+and moment about its centre of mass [N m], body axes, isolated load plus
+the proximity increments. A strap-on takes its load from its release
+only, so its peaks are sought from its release time on; a strap-on that
+does not separate takes none.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from designer.criteria.history import refined_peaks
+from designer.simulation.trajectory import event_time
+
+FORCE = slice(3, 6)
+"""Columns of the force [N] in a row of ``aerodynamics``."""
+MOMENT = slice(6, 9)
+"""Columns of the moment about the centre of mass [N m]."""
+
+
+def free_stream(model, p: np.ndarray) -> dict:
+    """``summary.json``'s ``aerodynamics``: the free stream at separation.
+
+    Returns
+    -------
+    dict
+        ``q`` [Pa], ``speed`` V∞ [m/s], ``density`` ρ = 2 q / V∞² [kg/m³],
+        ``alpha_deg``, ``beta_deg`` [deg] (the vehicle's incidence) and
+        ``mach`` (None when the file gives none).
+    """
+    q = model.value(p, "aerodynamics.q")
+    speed = model.value(p, "aerodynamics.speed")
+    mach = model.index.get("aerodynamics.mach")
+    return {"q": q, "speed": speed, "density": 2.0 * q / speed ** 2,
+            "alpha_deg": model.value(p, "aerodynamics.alpha_deg"),
+            "beta_deg": model.value(p, "aerodynamics.beta_deg"),
+            "mach": None if mach is None else float(p[mach])}
+
+
+def rows(traj, t) -> np.ndarray:
+    """The ``aerodynamics`` rows (K, N+1, 9) at times ``t`` [s]."""
+    return traj.evaluate("aerodynamics", t)[0]
+
+
+def magnitudes(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """|F| [N] and |M| [N m] of rows (..., 9) of one body."""
+    return np.linalg.norm(block[..., FORCE], axis=-1), np.linalg.norm(block[..., MOMENT], axis=-1)
+
+
+def load_window(traj, j: int) -> float | None:
+    """Time [s] from which body ``j`` (0: the core) takes its load: 0 for
+    the core, the release time of a separating strap-on, None for one
+    that does not separate."""
+    if j == 0:
+        return 0.0
+    if j not in traj.model.separating:
+        return None
+    return float(event_time(traj.model, traj.p, ("release", j, None)))
+
+
+def body_peaks(traj, nodes: np.ndarray, j: int, start: float) -> dict:
+    """Peak |F| [N] and |M| [N m] of body ``j`` over [start, end] with their
+    times [s], each refined between the nodes."""
+    t = nodes[nodes >= start]
+    if len(t) == 0 or t[0] > start:
+        t = np.concatenate([[start], t])
+    block = rows(traj, t)[:, j, :]
+    out = {}
+    for name, cols in (("force", FORCE), ("moment", MOMENT)):
+        series = np.linalg.norm(block[:, cols], axis=1)
+        fun = lambda s, cols=cols: float(np.linalg.norm(rows(traj, [s])[0, j, cols]))  # noqa: E731
+        if series.max() == 0.0:  # no load at all (q = 0, or zero coefficients)
+            t_peak, peak = float(t[0]), 0.0
+        else:
+            t_peak, peak = refined_peaks(t, series, fun)[0]
+        out[f"peak_{name}_magnitude"] = float(peak)
+        out[f"peak_{name}_time"] = float(t_peak)
+    return out
+
+
+def summary(traj, nodes: np.ndarray) -> dict:
+    """Each body's aerodynamic peaks.
+
+    Returns
+    -------
+    dict
+        ``"core"``: the core's entry (None without ``[aerodynamics.core]``)
+        and ``"strapons"``: strap-on number -> entry (None when it takes no
+        load: no ``[aerodynamics.strapons]`` or not separating). An entry
+        holds ``peak_force_magnitude`` [N], ``peak_force_time`` [s],
+        ``peak_moment_magnitude`` [N m] (about the centre of mass),
+        ``peak_moment_time`` [s].
+    """
+    aero = traj.model.aero
+    out: dict = {"core": None, "strapons": {}}
+    if aero.core is not None:
+        out["core"] = body_peaks(traj, nodes, 0, 0.0)
+    for j in range(1, traj.model.n + 1):
+        start = load_window(traj, j)
+        has = aero.strapons is not None or getattr(aero, "proximity", None) is not None
+        out["strapons"][j] = body_peaks(traj, nodes, j, start) if has and start is not None else None
+    return out
