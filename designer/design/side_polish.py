@@ -88,6 +88,11 @@ class Beside:
         kind, value = self._outcome
         return value if kind == "ok" else None
 
+    @property
+    def error(self) -> str | None:
+        """Why :meth:`result` gave None (the exception's text), once it has run."""
+        return None if self._outcome is None or self._outcome[0] == "ok" else str(self._outcome[1])
+
     def close(self) -> None:
         """Stop the process if it still runs (its result is not wanted)."""
         if self._process is not None:

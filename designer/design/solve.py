@@ -445,6 +445,9 @@ def _solve_single(problem, verbose, progress, given) -> DesignResult:
             recovery = {"from": origin, "start_objective": from_objective}
         fallback = (sol, verification, verified, certificate)
         side = mesh.side.result() if mesh.side is not None else None
+        if mesh.side is not None and side is None:
+            say(f"the polish beside the re-phased NLP FAILED in its second process "
+                f"({mesh.side.error}); polishing here instead")
         if side is not None and side[1] and side[1][-1].certified and \
                 side[1][-1].objective < (from_objective if from_objective is not None else np.inf):
             say("keeping the polish of the first optimum, run beside the re-phased NLP: "
@@ -783,7 +786,10 @@ def _simulator_starts(problem, scenarios, margin, kept, searches, say) -> dict:
     say(f"local searches on the simulator from {n} Latin-hypercube starts "
         f"(seed {spec.multistart_seed}): waiting for them")
     out = []
-    for i, (values, search) in enumerate(searches.result() or []):
+    found = searches.result()
+    if found is None:  # said, and recorded: a silent gap would read as "no better design"
+        say(f"the simulator starts FAILED in their second process ({searches.error}); none kept")
+    for i, (values, search) in enumerate(found or []):
         entry = {"start": values, **search.report(), "verified": False}
         if search.values is not None:
             verification = _verify(spec_optimum_of(problem, search.values), scenarios, spec.criteria)
@@ -795,6 +801,7 @@ def _simulator_starts(problem, scenarios, margin, kept, searches, say) -> dict:
                              "source": f"simulator start {i + 1}"})
         out.append(entry)
     return {"count": n, "seed": spec.multistart_seed, "searches": out,
+            **({"failed": searches.error} if found is None else {}),
             "method": "the local search of the certificate over the whole bounds, from "
                       "seeded Latin-hypercube starts (scipy.stats.qmc), in a second process "
                       "beside the first NLP",
