@@ -17,35 +17,11 @@ from __future__ import annotations
 
 import casadi as ca
 
+from designer.model.geometry import radial_plane  # noqa: F401  (re-exported: criteria use it from here)
+
 NAME = "zone"
 
 
-def radial_plane(core, strapon):
-    """A strap-on in its current radial plane through the core's axis.
-
-    Parameters
-    ----------
-    core, strapon : designer.model.dynamics.Body
-
-    Returns
-    -------
-    r : SX
-        Distance of the strap-on's centre of mass from the core's axis [m].
-    h : SX
-        Its height above the core's centre of mass along that axis [m].
-    theta3 : SX
-        Tilt of its axis from the core's axis in that plane [rad],
-        positive nose outward.
-    """
-    axis = core.R[:, 0]
-    d = strapon.x - core.x
-    h = ca.dot(d, axis)
-    d_perp = d - h * axis
-    r = ca.norm_2(d_perp)
-    e_r = d_perp / r
-    s = strapon.R[:, 0]
-    theta3 = ca.atan2(ca.dot(s, e_r), ca.dot(s, axis))
-    return r, h, theta3
 
 
 def zone_profile(theta3, D, d, l_forward, l_aft):

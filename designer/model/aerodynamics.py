@@ -32,6 +32,8 @@ from typing import Any
 
 import casadi as ca
 
+from designer.model.geometry import radial_frame
+
 DEG = math.pi / 180
 
 MIN_SPEED = 1e-3
@@ -174,3 +176,135 @@ def loads(c: BodyCoefficients, R, w, v, air, q, speed):
     F = qS * ca.vertcat(-CA, CY, -CN)
     M = qS * c.length * ca.vertcat(Cl, Cm, Cn) + ca.cross(c.reference_point, F)
     return F, M, ca.vertcat(alpha, beta, q_b, F, M)
+
+
+# --------------------------------------------------------------------------
+# proximity increments (issue 26, phase 2a)
+
+PROXIMITY_DEGREES = ("theta2", "theta3")
+"""Proximity axes in degrees (the others in metres)."""
+
+
+@dataclass(frozen=True)
+class ProximityIncrements:
+    """The strap-ons' proximity table as symbols (or numbers).
+
+    Attributes
+    ----------
+    axes : list of str
+        The table's axes in nesting order, of
+        :data:`designer.problem.aerodynamics.PROXIMITY_AXES`.
+    breakpoints : list of lists
+        Each axis' increasing breakpoints [m or deg].
+    values : list
+        For each of ΔC_A, ΔC_Y, ΔC_N, ΔC_l, ΔC_m, ΔC_n: nested lists, one
+        level per axis, or None when the table leaves it out.
+    """
+
+    axes: list
+    breakpoints: list
+    values: list
+
+
+def proximity_coordinates(core, strapon, core_diameter, strapon_diameter, height) -> dict:
+    """A strap-on's position and attitude relative to the core, the
+    proximity table's coordinates.
+
+    Parameters
+    ----------
+    core, strapon : designer.model.dynamics.Body
+    core_diameter, strapon_diameter : scalar
+        D and d [m].
+    height : scalar
+        The strap-on's mated height above the core's centre of mass along
+        its axis [m] (``strapons.height``).
+
+    Returns
+    -------
+    dict
+        ``gap`` = r − (D + d)/2 [m], ``axial`` = h − height [m],
+        ``theta3`` (tilt in the radial plane, nose outward) and ``theta2``
+        (out of it) [deg] (:func:`designer.model.geometry.radial_frame`).
+    """
+    r, h, theta3, theta2 = radial_frame(core, strapon)
+    return {"gap": r - (core_diameter + strapon_diameter) / 2, "axial": h - height,
+            "theta3": theta3 / DEG, "theta2": theta2 / DEG}
+
+
+def multilinear(weights: list, values) -> Any:
+    """``Σ w1_i w2_k … values[i][k]…``: a table's value from its axes'
+    weights (:func:`hat_weights`, one list per nesting level)."""
+    if not weights:
+        return values
+    out = 0
+    for w, v in zip(weights[0], values, strict=True):
+        out = out + w * multilinear(weights[1:], v)
+    return out
+
+
+def increments(table: ProximityIncrements, coordinates: dict) -> list:
+    """ΔC_A..ΔC_n at a strap-on's coordinates (:func:`proximity_coordinates`):
+    multilinear over the table's axes, the end values held beyond them
+    (0 for a coefficient the table leaves out)."""
+    weights = [hat_weights(coordinates[a], bp) for a, bp in zip(table.axes, table.breakpoints, strict=True)]
+    return [0 if v is None else multilinear(weights, v) for v in table.values]
+
+
+def increment_wrench(c: BodyCoefficients, dC: list, q):
+    """The strap-on's increment load, on its own reference quantities and
+    the free-stream dynamic pressure.
+
+    Parameters
+    ----------
+    c : BodyCoefficients
+        The strap-on's (its S, l and moment reference point).
+    dC : list of 6
+        ΔC_A..ΔC_n (:func:`increments`).
+    q : scalar
+        Free-stream dynamic pressure [Pa].
+
+    Returns
+    -------
+    F : SX 3
+        ``q S (−ΔC_A, ΔC_Y, −ΔC_N)`` [N], strap-on body axes.
+    M_ref : SX 3
+        ``q S l (ΔC_l, ΔC_m, ΔC_n)`` [N m], the moment about the moment
+        reference point, strap-on body axes.
+    M : SX 3
+        The moment about its centre of mass, ``M_ref + r_ref × F`` [N m].
+    """
+    dCA, dCY, dCN, dCl, dCm, dCn = dC
+    qS = q * c.area
+    F = qS * ca.vertcat(-dCA, dCY, -dCN)
+    M_ref = qS * c.length * ca.vertcat(dCl, dCm, dCn)
+    return F, M_ref, M_ref + ca.cross(c.reference_point, F)
+
+
+def reaction_on_core(F, M_ref, R_strapon, reference_point_C, R_core, x_core):
+    """The equal and opposite increment wrench on the core, core body axes.
+
+    The strap-on's increment (force ``F`` at its moment reference point,
+    couple ``M_ref``, both strap-on body axes) is an interference load
+    between the two bodies, so the core takes −F at the same point and
+    −M_ref: linear and angular momentum of the pair are unchanged by it.
+
+    Parameters
+    ----------
+    F, M_ref : SX 3
+        From :func:`increment_wrench` [N, N m], strap-on body axes.
+    R_strapon, R_core : SX 3x3
+        Body-to-C rotations.
+    reference_point_C : SX 3
+        The strap-on's moment reference point in the C frame [m].
+    x_core : SX 3
+        The core's centre of mass in the C frame [m].
+
+    Returns
+    -------
+    F0, M0 : SX 3
+        Force [N] and moment about the core's centre of mass [N m], core
+        body axes.
+    """
+    F_C = -ca.mtimes(R_strapon, F)
+    M_C = -ca.mtimes(R_strapon, M_ref) + ca.cross(reference_point_C - x_core, F_C)
+    return ca.mtimes(R_core.T, F_C), ca.mtimes(R_core.T, M_C)

@@ -372,11 +372,82 @@ class SeparationModel:
         return aerodynamics.loads(c, body.R, body.w, body.v, air, self.par(f"{a}.q"), speed)
 
     def aero_rows(self, xe, t, mode):
-        """Rows of the ``aerodynamics`` function for bodies 0..N."""
+        """Rows of the ``aerodynamics`` function for bodies 0..N: each
+        body's isolated load plus, with ``[aerodynamics.proximity]``, a
+        strap-on's increment load and the core's reaction to the released
+        strap-ons' increments (force and moment columns)."""
+        bodies = self.bodies(xe, t, mode)
+        prox = self.proximity_loads(bodies, mode)
         rows = []
-        for j, b in enumerate(self.bodies(xe, t, mode)):
+        for j, b in enumerate(bodies):
             load = self.aero_load(b, "core" if j == 0 else "strapons")
-            rows.append((load[2] if load is not None else ca.SX.zeros(len(aerodynamics.LOAD_COLUMNS))).T)
+            row = load[2] if load is not None else ca.SX.zeros(len(aerodynamics.LOAD_COLUMNS))
+            if prox is not None:
+                if j == 0:
+                    F0 = sum((prox[k][2] for k in prox), ca.SX.zeros(3))
+                    M0 = sum((prox[k][3] for k in prox), ca.SX.zeros(3))
+                    row = ca.vertcat(row[0:3], row[3:6] + F0, row[6:9] + M0)
+                else:
+                    row = ca.vertcat(row[0:3], row[3:6] + prox[j][0], row[6:9] + prox[j][1])
+            rows.append(row.T)
+        return ca.vertcat(*rows)
+
+    def _proximity_table(self) -> aerodynamics.ProximityIncrements | None:
+        """``[aerodynamics.proximity]`` as symbols, or None."""
+        t = getattr(self.aero, "proximity", None) if self.aero is not None else None
+        if t is None:
+            return None
+        base = "aerodynamics.proximity"
+        shape = t.shape()
+
+        def nested(name, level=0, prefix=""):
+            if level == len(shape):
+                return self.par(f"{base}.{name}{prefix}")
+            return [nested(name, level + 1, f"{prefix}.{i}") for i in range(shape[level])]
+
+        return aerodynamics.ProximityIncrements(
+            list(t.axes), [[self.par(f"{base}.{a}.{i}") for i in range(n)] for a, n in zip(t.axes, shape)],
+            [nested(name) if getattr(t, name) is not None else None for name in COEFFICIENTS])
+
+    def proximity_coordinates(self, bodies, j: int) -> dict:
+        """Strap-on j's coordinates relative to the core (gap [m], axial [m],
+        theta2, theta3 [deg]; :func:`designer.model.aerodynamics.proximity_coordinates`)."""
+        return aerodynamics.proximity_coordinates(bodies[0], bodies[j], self.par("core.diameter"),
+                                                  self.par("strapons.diameter"), self.par("strapons.height"))
+
+    def proximity_loads(self, bodies, mode) -> dict | None:
+        """Per strap-on j: ``(F, M, F0, M0)``, its increment force [N] and
+        moment about its centre of mass [N m] in its body axes, and the
+        reaction on the core [N, N m about the core's centre of mass, core
+        body axes], the reaction only once j is released; None without
+        ``[aerodynamics.proximity]``."""
+        table = self._proximity_table()
+        if table is None:
+            return None
+        c = self._aero_coefficients("strapons")
+        assert c is not None  # the checks require [aerodynamics.strapons] with a proximity table
+        q = self.par("aerodynamics.q")
+        out = {}
+        core = bodies[0]
+        for j in range(1, self.n + 1):
+            b = bodies[j]
+            dC = aerodynamics.increments(table, self.proximity_coordinates(bodies, j))
+            F, M_ref, M = aerodynamics.increment_wrench(c, dC, q)
+            point = b.x + ca.mtimes(b.R, c.reference_point)
+            F0, M0 = aerodynamics.reaction_on_core(F, M_ref, b.R, point, core.R, core.x)
+            rel = mode[self.modes.released(j)]
+            out[j] = (F, M, rel * F0, rel * M0)
+        return out
+
+    def proximity_outputs(self, xe, t, mode):
+        """Rows (N x axes) of every strap-on's proximity coordinates on the
+        table's axes, in the table's units (the ``proximity`` function)."""
+        bodies = self.bodies(xe, t, mode)
+        axes = self.aero.proximity.axes
+        rows = []
+        for j in range(1, self.n + 1):
+            coords = self.proximity_coordinates(bodies, j)
+            rows.append(ca.horzcat(*[coords[a] for a in axes]))
         return ca.vertcat(*rows)
 
     # ------------------------------------------------------------------
@@ -462,12 +533,15 @@ class SeparationModel:
         parts = []
         I = self.vec("strapons.inertia")
         m = self.par("strapons.mass")
+        prox = self.proximity_loads(bodies, mode) if self.aero is not None else None
         for j in range(1, self.n + 1):
             b = bodies[j]
             F_b, M_b = self.strapon_body_loads(bodies, j, mode)
             load = self.aero_load(b, "strapons") if self.aero is not None else None
             if load is not None:
                 F_b, M_b = F_b + load[0], M_b + load[1]
+            if prox is not None:  # its proximity increment (the core takes the reaction)
+                F_b, M_b = F_b + prox[j][0], M_b + prox[j][1]
             F_c = ca.mtimes(b.R, F_b)
             for k in range(len(self.springs)):
                 _, S, nu = springs[j, k]
@@ -479,13 +553,16 @@ class SeparationModel:
             w_dot = (M_b - ca.cross(w, I * w)) / I
             rel = mode[self.modes.released(j)]
             parts.append(rel * ca.vertcat(b.v, F_c / m, quat_derivative(b.q, w), w_dot))
+        if prox is not None:  # the reaction to the released strap-ons' increments
+            for j in range(1, self.n + 1):
+                F_core = F_core + ca.mtimes(core.R, prox[j][2])
         load = self.aero_load(core, "core") if self.aero is not None else None
         if load is not None:
             F_core = F_core + ca.mtimes(core.R, load[0])
         core_dot = ca.vertcat(core.v, F_core / self.par("core.mass"))
         if self.control is not None:
             parts.append(self._control_derivative(xe, t, mode, bodies, springs,
-                                                  None if load is None else load[1]))
+                                                  None if load is None else load[1], prox))
         return ca.vertcat(core_dot, *parts)
 
     # ------------------------------------------------------------------
@@ -516,15 +593,17 @@ class SeparationModel:
         u_sat = control.saturate(u, c["u_max"])
         return e, rate, angle, u, u_sat, control.applied_moment(block[7:10], u_sat, c["tau"])
 
-    def _control_derivative(self, xe, t, mode, bodies, springs, M_aero=None):
+    def _control_derivative(self, xe, t, mode, bodies, springs, M_aero=None, proximity=None):
         """d/dt of the loop's block; the core's disturbance is the springs'
-        reaction (Eq. 14b), the constant ``disturbance_moment`` and, with
-        ``[aerodynamics.core]``, the core's aerodynamic moment ``M_aero``
-        about its centre of mass [N m, body axes]."""
+        reaction (Eq. 14b) with, under ``[aerodynamics.proximity]``, the
+        reaction to the strap-ons' increments (``proximity``:
+        :meth:`proximity_loads`), the constant ``disturbance_moment`` and,
+        with ``[aerodynamics.core]``, the core's aerodynamic moment
+        ``M_aero`` about its centre of mass [N m, body axes]."""
         c = self._control_parameters()
         block = xe[self.control_slice()]
         e, _, _, _, u_sat, _ = self._control_law(xe, t, mode, bodies)
-        _, M_mech = self._core_reaction(bodies, springs)
+        _, M_mech = self._core_reaction(bodies, springs, proximity)
         M_dist = M_mech + c["disturbance"]
         if M_aero is not None:
             M_dist = M_dist + M_aero
@@ -580,14 +659,19 @@ class SeparationModel:
         return ca.vertcat(*[ca.horzcat(b.x.T, ca.vec(b.R).T) for b in self.bodies(xe, t, mode)])
 
     def disturbance(self, xe, t, mode):
-        """Mechanism reaction on the core in core body axes: force [N]
-        (Eq. 14a) and moment about its centre of mass [N m] (Eq. 14b)."""
+        """Reaction of the strap-ons on the core in core body axes: force
+        [N] (Eq. 14a) and moment about its centre of mass [N m] (Eq. 14b),
+        the springs' and, with ``[aerodynamics.proximity]``, the reaction
+        to the released strap-ons' increment loads."""
         bodies = self.bodies(xe, t, mode)
-        return ca.vertcat(*self._core_reaction(bodies, self.spring_forces(bodies, mode)))
+        prox = self.proximity_loads(bodies, mode) if self.aero is not None else None
+        return ca.vertcat(*self._core_reaction(bodies, self.spring_forces(bodies, mode), prox))
 
-    def _core_reaction(self, bodies, springs):
+    def _core_reaction(self, bodies, springs, proximity=None):
         """The springs' force [N] and moment about the centre of mass [N m]
-        on the core, core body axes (Eqs. 14a, 14b)."""
+        on the core, core body axes (Eqs. 14a, 14b), plus the reaction to
+        the strap-ons' proximity increments (``proximity``:
+        :meth:`proximity_loads`)."""
         R0 = bodies[0].R
         F = ca.SX.zeros(3)
         M = ca.SX.zeros(3)
@@ -596,6 +680,10 @@ class SeparationModel:
             Fk = -S * ca.mtimes(R0.T, nu)
             F = F + Fk
             M = M + ca.cross(e_j, Fk)
+        if proximity is not None:
+            for j in sorted(proximity):
+                F = F + proximity[j][2]
+                M = M + proximity[j][3]
         return F, M
 
     # ------------------------------------------------------------------
@@ -621,6 +709,9 @@ class SeparationModel:
             fns["control"] = ca.Function("control", [x, t, p, mode], [self.control_outputs(xe, t, mode)])
         if self.aero is not None:
             fns["aerodynamics"] = ca.Function("aerodynamics", [x, t, p, mode], [self.aero_rows(xe, t, mode)])
+            if self.aero.proximity is not None:
+                fns["proximity"] = ca.Function("proximity", [x, t, p, mode],
+                                               [self.proximity_outputs(xe, t, mode)])
         for j in self.separating:
             fns[f"release_{j}"] = ca.Function(
                 f"release_{j}", [x, t, p, mode, impulsive], [self.release(x, t, mode, j, impulsive)])

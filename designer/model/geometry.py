@@ -74,3 +74,63 @@ def body_dimensions(model, p) -> BodyDimensions:
     return BodyDimensions(**{f"{body}_{size}": model.value(p, f"{section}.{size}")
                              for body, section in (("core", "core"), ("strapon", "strapons"))
                              for size in ("diameter", "forward_length", "aft_length")})
+
+
+def radial_plane(core, strapon):
+    """A strap-on in its current radial plane through the core's axis.
+
+    Parameters
+    ----------
+    core, strapon : designer.model.dynamics.Body
+        (or any object with ``x``, the centre of mass in C [m], and ``R``,
+        the body-to-C rotation).
+
+    Returns
+    -------
+    r : SX
+        Distance of the strap-on's centre of mass from the core's axis [m].
+    h : SX
+        Its height above the core's centre of mass along that axis [m].
+    theta3 : SX
+        Tilt of its axis from the core's axis in that plane [rad],
+        positive nose outward.
+
+    :func:`radial_frame` gives the plane's unit vectors and the tilt out
+    of it as well.
+    """
+    axis = core.R[:, 0]
+    d = strapon.x - core.x
+    h = ca.dot(d, axis)
+    d_perp = d - h * axis
+    r = ca.norm_2(d_perp)
+    e_r = d_perp / r
+    s = strapon.R[:, 0]
+    theta3 = ca.atan2(ca.dot(s, e_r), ca.dot(s, axis))
+    return r, h, theta3
+
+
+def radial_frame(core, strapon):
+    """The radial plane of :func:`radial_plane` with its unit vectors and
+    the tilt out of it.
+
+    Returns
+    -------
+    r, h, theta3 : SX
+        As :func:`radial_plane` [m, m, rad].
+    theta2 : SX
+        Tilt of the strap-on's axis out of the radial plane [rad],
+        ``asin(s · e_t)`` with ``e_t = e_1 × e_r`` (e_1 the core's axis,
+        e_r the radial direction, both C axes): positive toward e_t.
+    """
+    axis = core.R[:, 0]
+    d = strapon.x - core.x
+    h = ca.dot(d, axis)
+    d_perp = d - h * axis
+    r = ca.norm_2(d_perp)
+    e_r = d_perp / r
+    e_t = ca.cross(axis, e_r)
+    s = strapon.R[:, 0]
+    along, out, across = ca.dot(s, axis), ca.dot(s, e_r), ca.dot(s, e_t)
+    theta3 = ca.atan2(out, along)
+    theta2 = ca.atan2(across, ca.sqrt(along ** 2 + out ** 2))
+    return r, h, theta3, theta2

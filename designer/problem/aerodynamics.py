@@ -22,13 +22,14 @@ Frames and signs are those of docs/conventions.md, "Aerodynamic loads".
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
-from typing import Annotated, NoReturn
+from typing import Annotated, Any, Literal, NoReturn
 
 from pydantic import BeforeValidator, Field
 
 from designer.problem import limits
-from designer.problem.types import Length, Point, StrictModel, _reject_bool, _within
+from designer.problem.types import Coordinate, Length, Point, StrictModel, _reject_bool, _within
 
 DynamicPressure = Annotated[float, BeforeValidator(_reject_bool), Field(ge=0),
                             _within(limits.DYNAMIC_PRESSURE)]  # Pa
@@ -101,6 +102,56 @@ class BodyAerodynamics(StrictModel):
     table: CoefficientTable | None = None
 
 
+PROXIMITY_AXES = ("gap", "axial", "theta2", "theta3")
+"""The axes a proximity table may be gridded over, each a coordinate of
+the strap-on relative to the core (docs/aerodynamics.md, "Proximity
+increments"): ``gap`` the surface gap r − (D + d)/2 [m] (r the distance
+of its centre of mass from the core's axis), ``axial`` its height along
+the core's axis above its mated height, h − ``strapons.height`` [m],
+``theta3`` its tilt in the radial plane (nose outward positive) [deg],
+``theta2`` its tilt out of that plane [deg]."""
+
+_Grid = list[Any] | None  # nested lists, one level per axis (checked by check())
+
+
+class ProximityTable(StrictModel):
+    """``[aerodynamics.proximity]``: the increments ΔC_A..ΔC_n of every
+    strap-on's coefficients from its nearness to the core, gridded over
+    any of :data:`PROXIMITY_AXES` and interpolated multilinearly.
+
+    ``axes`` names the table's axes in the order of its nesting; each
+    named axis gives its breakpoints under its own key (``gap = [...]``,
+    m; ``axial``, m; ``theta2``, ``theta3``, deg), strictly increasing
+    (one point: no change along it). Each coefficient given is nested
+    lists, the outermost over the first axis: ``CN[i][k][m]`` is the value
+    at ``gap[i]``, ``axial[k]``, ``theta3[m]`` for ``axes = ["gap",
+    "axial", "theta3"]``. Coefficients left out are 0. ``outside``:
+    ``"hold"`` holds the end values beyond an axis; ``"refuse"`` makes a
+    simulation that leaves the table exit 2 naming the axis' key path.
+    """
+
+    axes: Annotated[list[Literal["gap", "axial", "theta2", "theta3"]], Field(min_length=1, max_length=4)]
+    gap: Annotated[list[Coordinate], _AXIS] | None = None        # m
+    axial: Annotated[list[Coordinate], _AXIS] | None = None      # m
+    theta2: Annotated[list[Incidence], _AXIS] | None = None      # deg
+    theta3: Annotated[list[Incidence], _AXIS] | None = None      # deg
+    outside: Literal["hold", "refuse"] = "hold"
+    CA: _Grid = None
+    CY: _Grid = None
+    CN: _Grid = None
+    Cl: _Grid = None
+    Cm: _Grid = None
+    Cn: _Grid = None
+
+    def given(self) -> list[str]:
+        """The coefficients the table gives, in :data:`COEFFICIENTS` order."""
+        return [c for c in COEFFICIENTS if getattr(self, c) is not None]
+
+    def shape(self) -> list[int]:
+        """Points along each of ``axes``."""
+        return [len(getattr(self, a) or []) for a in self.axes]
+
+
 class Aerodynamics(StrictModel):
     """``[aerodynamics]``: the free stream at separation and the bodies'
     coefficients (docs/aerodynamics.md)."""
@@ -112,6 +163,7 @@ class Aerodynamics(StrictModel):
     beta_deg: Sideslip = 0.0                             # deg, its sideslip
     core: BodyAerodynamics | None = None
     strapons: BodyAerodynamics | None = None
+    proximity: ProximityTable | None = None
 
     def bodies(self) -> list[tuple[str, BodyAerodynamics]]:
         """The bodies with coefficients: ``("core", ...)``, ``("strapons", ...)``."""
@@ -124,6 +176,9 @@ def check(aero: Aerodynamics | None, fail: Callable[[str, str], NoReturn]) -> No
     of the shape of its axes. ``fail(path, message)`` raises."""
     if aero is None:
         return
+    if aero.proximity is not None and aero.strapons is None:
+        fail("aerodynamics.proximity", "needs [aerodynamics.strapons] for the strap-ons' reference area, "
+             "length and moment reference point (its coefficients may all be 0)")
     if not aero.bodies():
         fail("aerodynamics", "gives no body's coefficients: add [aerodynamics.core] and/or "
              "[aerodynamics.strapons] (docs/aerodynamics.md)")
@@ -152,3 +207,63 @@ def check(aero: Aerodynamics | None, fail: Callable[[str, str], NoReturn]) -> No
             for i, row in enumerate(rows):
                 if len(row) != nb:
                     fail(f"{base}.{c}[{i}]", f"has {len(row)} values but beta_deg has {nb} points")
+
+    if aero.proximity is not None:
+        _check_proximity(aero, fail)
+
+
+def _check_proximity(aero: Aerodynamics, fail: Callable[[str, str], NoReturn]) -> None:
+    """``[aerodynamics.proximity]``: the strap-ons' reference lengths from
+    ``[aerodynamics.strapons]``, the axes named once each with their
+    breakpoints strictly increasing, the grid within the limit and every
+    coefficient nested to the axes' shape with finite numbers inside the
+    limits."""
+    table = aero.proximity
+    assert table is not None
+    base = "aerodynamics.proximity"
+    for k, named in enumerate(table.axes):
+        if named in table.axes[:k]:
+            fail(f"{base}.axes[{k}]", f"names {named!r} twice")
+    for axis in PROXIMITY_AXES:
+        values = getattr(table, axis)
+        if axis not in table.axes:
+            if values is not None:
+                fail(f"{base}.{axis}", f"gives breakpoints but axes = {table.axes} leaves {axis!r} out")
+            continue
+        if values is None:
+            fail(f"{base}.{axis}", f"is missing: axes names {axis!r}, so give its breakpoints "
+                 f"({'deg' if axis.startswith('theta') else 'm'})")
+        for k in range(1, len(values)):
+            if not values[k] > values[k - 1]:
+                fail(f"{base}.{axis}[{k}]", f"the axis must increase strictly ({values[k]:g} "
+                     f"after {values[k - 1]:g})")
+    shape = table.shape()
+    size = math.prod(shape)
+    if size > limits.AERO_GRID.value:
+        fail(base, f"{' x '.join(map(str, shape))} points are " + limits.too_many(size, limits.AERO_GRID))
+    if not table.given():
+        fail(base, f"gives no coefficient: add one or more of {', '.join(COEFFICIENTS)} "
+             f"(nested lists over {', '.join(table.axes)})")
+    bound = limits.COEFFICIENT.value
+    for c in table.given():
+        _check_nested(getattr(table, c), shape, list(table.axes), f"{base}.{c}", bound, fail)
+
+
+def _check_nested(values: Any, shape: list[int], axes: list[str], path: str, bound: float,
+                  fail: Callable[[str, str], NoReturn]) -> None:
+    """One coefficient's nested lists against the axes' shape; every leaf
+    a finite real number within ±``bound``."""
+    if not shape:
+        if isinstance(values, bool) or not isinstance(values, (int, float)):
+            fail(path, f"must be a number, not {values!r}")
+        if not math.isfinite(values):
+            fail(path, f"must be finite, not {values!r}")
+        if abs(values) > bound:
+            fail(path, f"{values:g} is beyond the limit of ±{bound:g} (aerodynamic coefficients)")
+        return
+    if not isinstance(values, list) or len(values) != shape[0]:
+        got = f"{len(values)} entries" if isinstance(values, list) else repr(values)
+        fail(path, f"has {got} but {axes[0]} has {shape[0]} points (nested lists, one level per axis: "
+             f"{', '.join(axes)})")
+    for i, v in enumerate(values):
+        _check_nested(v, shape[1:], axes[1:], f"{path}[{i}]", bound, fail)

@@ -36,6 +36,7 @@ FIELD_UNITS: dict[str, str] = {
     "moment_reference_point": "m", "CA0": "", "CY0": "", "CN0": "", "Cl0": "", "Cm0": "", "Cn0": "",
     "CN_alpha": "1/rad", "CY_beta": "1/rad", "Cm_alpha": "1/rad", "Cn_beta": "1/rad",
     "Cmq": "", "Cnr": "", "CA": "", "CY": "", "CN": "", "Cl": "", "Cm": "", "Cn": "",
+    "gap": "m", "axial": "m", "theta2": "deg", "theta3": "deg",
 }
 """Unit of each numeric field, by the field's name ("" for a factor).
 Fields whose names end in ``_deg`` are in degrees; a coefficient i of

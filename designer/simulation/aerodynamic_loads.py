@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from designer.criteria.history import refined_peaks
+from designer.errors import ProblemError
 from designer.simulation.trajectory import event_time
 
 FORCE = slice(3, 6)
@@ -47,6 +48,13 @@ def free_stream(model, p: np.ndarray) -> dict:
 def rows(traj, t) -> np.ndarray:
     """The ``aerodynamics`` rows (K, N+1, 9) at times ``t`` [s]."""
     return traj.evaluate("aerodynamics", t)[0]
+
+
+def proximity_rows(traj, t) -> np.ndarray:
+    """Every strap-on's proximity coordinates (K, N, axes) at times ``t``
+    [s], in the table's units (m, deg)."""
+    out = traj.evaluate("proximity", t)[0]
+    return out.reshape(len(np.atleast_1d(t)), traj.model.n, -1)
 
 
 def magnitudes(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -100,10 +108,69 @@ def summary(traj, nodes: np.ndarray) -> dict:
     """
     aero = traj.model.aero
     out: dict = {"core": None, "strapons": {}}
-    if aero.core is not None:
+    if aero.core is not None or aero.proximity is not None:
         out["core"] = body_peaks(traj, nodes, 0, 0.0)
     for j in range(1, traj.model.n + 1):
         start = load_window(traj, j)
-        has = aero.strapons is not None or getattr(aero, "proximity", None) is not None
+        has = aero.strapons is not None
         out["strapons"][j] = body_peaks(traj, nodes, j, start) if has and start is not None else None
+        if out["strapons"][j] is not None and aero.proximity is not None and start is not None:
+            out["strapons"][j]["proximity"] = proximity_ranges(traj, nodes, j, start)
     return out
+
+
+def proximity_ranges(traj, nodes: np.ndarray, j: int, start: float) -> dict:
+    """Strap-on j's range on each axis of the proximity table from its
+    release to the window's end, located between the nodes, and whether it
+    leaves the table.
+
+    Returns
+    -------
+    dict
+        axis -> ``{"min", "min_time", "max", "max_time", "table": [lo, hi],
+        "outside": bool}`` (m or deg, s), ``outside`` when the range
+        reaches beyond the table's first or last breakpoint (by more than
+        1e-9 of the axis' span, or 1e-12).
+    """
+    model = traj.model
+    table = model.aero.proximity
+    t = nodes[nodes >= start]
+    if len(t) == 0 or t[0] > start:
+        t = np.concatenate([[start], t])
+    coords = proximity_rows(traj, t)[:, j - 1, :]
+    out = {}
+    for k, axis in enumerate(table.axes):
+        n = len(getattr(table, axis))
+        lo = model.value(traj.p, f"aerodynamics.proximity.{axis}.0")
+        hi = model.value(traj.p, f"aerodynamics.proximity.{axis}.{n - 1}")
+        value = lambda s, k=k: float(proximity_rows(traj, [s])[0, j - 1, k])  # noqa: E731
+        t_max, v_max = refined_peaks(t, coords[:, k], value)[0]
+        t_min, v_min = refined_peaks(t, -coords[:, k], lambda s, value=value: -value(s))[0]
+        tol = max(1e-9 * (hi - lo), 1e-12)
+        out[axis] = {"min": float(-v_min), "min_time": float(t_min), "max": float(v_max),
+                     "max_time": float(t_max), "table": [lo, hi],
+                     "outside": bool(-v_min < lo - tol or v_max > hi + tol)}
+    return out
+
+
+def refuse_outside(summary: dict, model) -> None:
+    """Under ``outside = "refuse"``: raise :class:`ProblemError` (exit 2)
+    naming the axis' key path when a separating strap-on leaves the
+    proximity table (:func:`proximity_ranges`)."""
+    table = model.aero.proximity if model.aero is not None else None
+    if table is None or table.outside != "refuse":
+        return
+    for entry in summary["strapons"]:
+        ranges = (entry.get("aerodynamics") or {}).get("proximity") or {}
+        for axis, r in ranges.items():
+            if not r["outside"]:
+                continue
+            lo, hi = r["table"]
+            below = r["min"] < lo
+            v, at = (r["min"], r["min_time"]) if below else (r["max"], r["max_time"])
+            unit = "deg" if axis.startswith("theta") else "m"
+            raise ProblemError(f"aerodynamics.proximity.{axis}",
+                               f"strap-on {entry['number']} reaches {axis} = {v:.6g} {unit} at {at:.6g} s, "
+                               f"{'below' if below else 'beyond'} the table's [{lo:g}, {hi:g}] {unit} "
+                               f'(outside = "refuse"): extend the axis, shorten problem.duration or '
+                               f'set outside = "hold"')

@@ -291,6 +291,7 @@ def _result(problem, traj: Trajectory, error: float | None, rtol: float,
         summary["core"]["aerodynamics"] = peaks["core"]
         for entry in strapons:
             entry["aerodynamics"] = peaks["strapons"][entry["number"]]
+        aerodynamic_loads.refuse_outside(summary, model)
     summary["requirements"] = requirements.of_simulation(summary)
     boundary = None
     if "zone" in clearances:

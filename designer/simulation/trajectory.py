@@ -191,7 +191,7 @@ class _LoadedModel(SeparationModel):
 
     def _build(self) -> dict:
         own = ("rhs", "effective", "deflection", "spring_force", "outputs", "disturbance", "poses",
-               "control", "aerodynamics")
+               "control", "aerodynamics", "proximity")
         return {k: f for k, f in self._loaded.items() if k in own or k.startswith("release_")}
 
 
