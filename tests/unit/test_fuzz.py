@@ -152,7 +152,10 @@ def names_the_key(err: ProblemError, path: tuple, new: str | None) -> bool:
     # a study section's value lands on a physics key; the message says where
     # it came from (scenarios, envelope.axes[i].range, dispersions."key", ...)
     if path[0] in ("scenarios", "dispersions") and len(path) > 1:
-        return f'"{path[1]}"' in text or f"{path[1]}" in err.path
+        if new is None and err.path == path[0]:  # its last key removed: the section names nothing
+            return True
+        # a removed dispersion that another entry refers to (a correlation) is quoted there
+        return f'"{path[1]}"' in text or f"'{path[1]}'" in text or f"{path[1]}" in err.path
     return path[0] in ("envelope", "design") and format_path(path[:3]) in text
 
 
