@@ -138,3 +138,38 @@ def test_reliability_doc_quotes_the_bundled_design():
     text = _doc("docs/reliability.md")
     assert f"{rel['price']['objective']:,.0f} N s ({rel['price']['relative']:+.1%})".replace("%", " %") in text
     assert f"by {cert['failures']} contacts in {cert['samples']:,} fresh samples" in text
+
+
+def test_readme_control_table():
+    """The README's ideal-against-closed-loop table (docs/control.md): each
+    design's impulse, the core's peak error, its least permissible
+    excursion and its least zone clearance over the three scenarios, from
+    results/comparison-control/comparison.json; the Monte Carlo's two
+    probabilities from its montecarlo.json."""
+    readme = _doc("README.md")
+    designs = _json("comparison-control/comparison.json")["designs"]
+    ideal, under, closed = designs
+    least = lambda d, f: min(f(sc) for sc in d["scenarios"])  # noqa: E731
+    zone = lambda sc: sc["min_clearance"]["zone"]["value"]  # noqa: E731
+    excursion = lambda sc: sc["permissible_excursion"]["min_deg"]  # noqa: E731
+    error = lambda d: max(sc["core_attitude_error_deg"] for sc in d["scenarios"])  # noqa: E731
+    assert f"| {ideal['scenarios'][0]['impulse']:,.0f} N s | 0 (prescribed) | {least(ideal, excursion):.3f} deg " \
+           f"| {least(ideal, zone):.4f} m |" in readme
+    assert f"| {error(under):.3f} deg | {least(under, excursion):.3f} deg | **{least(under, zone):.4f} m**: " \
+           f"misses the 0.05 m margin by {1000 * (0.05 - least(under, zone)):.1f} mm" in readme
+    cost = closed["scenarios"][0]["impulse"] / ideal["scenarios"][0]["impulse"] - 1
+    assert f"| {closed['scenarios'][0]['impulse']:,.0f} N s (+{100 * cost:.2f} %) | {error(closed):.3f} deg " \
+           f"| {least(closed, excursion):.3f} deg | {least(closed, zone):.4f} m (optimal" in readme
+    mc = _json("config-a-thruster-control-montecarlo/montecarlo.json")
+    lo, hi = mc["ci95"]
+    assert f"P(collision) = {mc['p_collision']:.2g} [{lo:.2g}, {hi:.2g}]" in readme
+    cc = mc["core_control"]
+    lo, hi = cc["ci95_excursion_exceeded"]
+    assert f"= {cc['p_excursion_exceeded']:.2g} [{lo:.2g}, {hi:.2g}]" in readme
+
+
+def test_readme_spring_control_energy():
+    """The spring design under the loop: its certified least energy [J]."""
+    d = _json("config-a-spring-control/design.json")
+    assert d["optimality"]["certified"]
+    assert f"under a slow loop: {d['objective']['value']:.1f} J, the" in _doc("README.md")
