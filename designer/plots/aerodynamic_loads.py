@@ -7,8 +7,17 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from designer.model.aerodynamics import LOAD_COLUMNS
 from designer.plots.figure import legend_outside, show_or_save
-from designer.simulation import aerodynamic_loads
+
+_FORCE = slice(LOAD_COLUMNS.index("force_1"), LOAD_COLUMNS.index("force_1") + 3)
+_MOMENT = slice(_FORCE.stop, _FORCE.stop + 3)
+"""Columns of the force [N] and the moment [N m] in a row of the model's
+``aerodynamics`` function."""
+
+
+def _magnitudes(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.linalg.norm(block[..., _FORCE], axis=-1), np.linalg.norm(block[..., _MOMENT], axis=-1)
 
 
 def plotted_loads(result) -> dict:
@@ -17,19 +26,19 @@ def plotted_loads(result) -> dict:
     NaN before a strap-on's release; and the summary's peaks."""
     traj = result.trajectory_solution
     t = result.times
-    rows = aerodynamic_loads.rows(traj, t)
+    rows = traj.evaluate("aerodynamics", t)[0]  # (K, N+1, 9): designer.model.aerodynamics.LOAD_COLUMNS
     out: dict = {"times": t, "bodies": {}, "peaks": {}}
     core = result.summary["core"].get("aerodynamics")
     if core is not None:
-        out["bodies"]["core"] = aerodynamic_loads.magnitudes(rows[:, 0, :])
+        out["bodies"]["core"] = _magnitudes(rows[:, 0, :])
         out["peaks"]["core"] = core
     for s in result.summary["strapons"]:
         e = s.get("aerodynamics")
         if e is None:
             continue
         j = s["number"]
-        F, M = aerodynamic_loads.magnitudes(rows[:, j, :])
-        before = t < aerodynamic_loads.load_window(traj, j)
+        F, M = _magnitudes(rows[:, j, :])
+        before = t < e["load_from"]  # a strap-on's load counts from its release
         out["bodies"][f"strap-on {j}"] = (np.where(before, np.nan, F), np.where(before, np.nan, M))
         out["peaks"][f"strap-on {j}"] = e
     return out

@@ -80,7 +80,7 @@ def body_peaks(traj, nodes: np.ndarray, j: int, start: float) -> dict:
     if len(t) == 0 or t[0] > start:
         t = np.concatenate([[start], t])
     block = rows(traj, t)[:, j, :]
-    out = {}
+    out: dict = {"load_from": float(start)}
     for name, cols in (("force", FORCE), ("moment", MOMENT)):
         series = np.linalg.norm(block[:, cols], axis=1)
         fun = lambda s, cols=cols: float(np.linalg.norm(rows(traj, [s])[0, j, cols]))  # noqa: E731
@@ -104,7 +104,8 @@ def summary(traj, nodes: np.ndarray) -> dict:
         load: no ``[aerodynamics.strapons]`` or not separating). An entry
         holds ``peak_force_magnitude`` [N], ``peak_force_time`` [s],
         ``peak_moment_magnitude`` [N m] (about the centre of mass),
-        ``peak_moment_time`` [s].
+        ``peak_moment_time`` [s], and ``load_from`` [s]: when the body
+        starts taking its load (0 for the core, a strap-on's release).
     """
     aero = traj.model.aero
     out: dict = {"core": None, "strapons": {}}
