@@ -48,6 +48,9 @@ BUNDLED: list[tuple[str, list[str]]] = [
                                                   extra=("--no-progress",))),
     ("config-a-spring-control", _run("solve", "config-a-spring-control", out="config-a-spring-control",
                                      extra=("--no-progress",))),
+    ("config-a-spring-control-montecarlo", _run("montecarlo", "results/config-a-spring-control/design.toml",
+                                                out="config-a-spring-control-montecarlo",
+                                                extra=("--no-progress",))),
     ("comparison-control", _run("compare", "results/config-a-thruster-design/design.toml",
                                 "results/comparison-control/ideal-design-under-control.toml",
                                 "results/config-a-thruster-control/design.toml", out="comparison-control")),
@@ -60,6 +63,8 @@ BUNDLED: list[tuple[str, list[str]]] = [
     *[(name, _run("simulate", name, out=name))
       for name in ("config-a-black-box", "config-a-springs")],
     ("six-strapons-fig4", _run("simulate", "six-strapons-fig4", out="six-strapons-fig4", extra=("--animate",))),
+    # in the atmosphere (docs/aerodynamics.md; illustrative slender-body coefficients)
+    ("config-a-atmosphere", _run("simulate", "config-a-atmosphere", out="config-a-atmosphere")),
     *[(name, _run("envelope", name, out=name, extra=("--no-progress",)))
       for name in ("config-a-example2", "config-a-springs-envelope")],
     ("comparison-example1", _run("compare", "config-a-example1-case1", "config-a-example1-case2",

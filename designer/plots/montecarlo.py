@@ -16,6 +16,18 @@ SCATTER_POINTS = 5000
 """Most samples drawn in a scatter panel (evenly thinned beyond)."""
 
 
+def histogram_bins(values: np.ndarray):
+    """Bins of a histogram of ``values``: about sqrt(n) of them (10 to 80),
+    or one bin around them when they agree to rounding (every sample keeps
+    the initial gap to the last few bits: numpy cannot split a range of
+    1e-17 m into 40 bins)."""
+    lo, hi = float(np.min(values)), float(np.max(values))
+    if hi - lo <= 1e-9 * max(abs(lo), abs(hi), 1e-300):
+        pad = max(1e-6 * max(abs(lo), abs(hi)), 1e-12)
+        return np.array([lo - pad, hi + pad])
+    return min(80, max(10, int(math.sqrt(len(values)))))
+
+
 def plot_clearance_distribution(result, *, filename=None):
     """Histogram of the least minimum clearance per sample, counts on a log
     scale (so that the tail of a few samples shows under the spike of those
@@ -25,8 +37,7 @@ def plot_clearance_distribution(result, *, filename=None):
     worst = result.arrays["worst"]
     margin = doc["margin"]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
-    bins = min(80, max(10, int(math.sqrt(len(worst)))))
-    ax.hist(worst, bins=bins, color="tab:blue", alpha=0.8)
+    ax.hist(worst, bins=histogram_bins(worst), color="tab:blue", alpha=0.8)
     ax.set_yscale("log")
     ax.set_ylim(bottom=0.5)
     ax.axvline(margin, color="r", ls="--", lw=1, label=f"margin {margin:g} m")
@@ -82,7 +93,7 @@ def plot_core_moment(result, *, filename=None):
     """Histogram of the peak mechanism moment on the core per sample."""
     m = result.arrays["core_moment_peak"]
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.hist(m, bins=min(80, max(10, int(math.sqrt(len(m))))), color="tab:green", alpha=0.8)
+    ax.hist(m, bins=histogram_bins(m), color="tab:green", alpha=0.8)
     ax.set_xlabel("Peak disturbance moment on the core (N m)")
     ax.set_ylabel("Samples")
     q = result.document["core_moment_peak"]["quantiles"]

@@ -355,3 +355,21 @@ def test_montecarlo_legends_sit_under_the_axes():
     sens = {"separations": 100, "min_clearance": {THRUST: index, DELAY: index},
             "contact": {THRUST: index}}
     _assert_legends_outside(plot_sobol({"problem": "synthetic", "sensitivity": sens}))
+
+
+def test_histogram_of_samples_equal_to_rounding_draws():
+    """Every sample keeping the initial gap to the last bits (0.1 and
+    0.1 + 9e-17 m): numpy refuses 44 bins over that range ("Too many bins
+    for data range"), which stopped a spring Monte Carlo after its
+    montecarlo.json; the histogram gets one bin around the values."""
+    import matplotlib.pyplot as plt
+
+    from designer.plots.montecarlo import histogram_bins
+
+    v = np.array([0.1, 0.10000000000000009] * 1000)
+    edges = histogram_bins(v)
+    counts, _, _ = plt.hist(v, bins=edges)
+    plt.close("all")
+    assert len(edges) == 2 and edges[0] < 0.1 and edges[1] > 0.10000000000000009
+    assert counts.sum() == 2000
+    assert histogram_bins(np.linspace(0.0, 1.0, 2500)) == 50  # sqrt(n) bins otherwise
