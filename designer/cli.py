@@ -230,10 +230,11 @@ def _print_envelope(doc: dict, out: Path) -> None:
                   f"{v['worst_clearance']:.4f} m at {v['simulations']} re-simulated boundary points, "
                   f"{v['worst_interior_batch']:.4f} m inside (batch)"
                   + (f"; shrunk to {v['scale']:.3g} of the optimum" if v["shrink_steps"] else ""))
-    t = doc["timing_s"]
-    print(f"  batch step {doc['batch']['max_step_s']:g} s; sweep {t['sweep']:.2f} s, boundaries "
-          f"{t['boundaries']:.2f} s, specification {t['specification_and_verification']:.2f} s, "
-          f"total {t['total']:.2f} s")
+    t = doc.get("timing_s")  # absent from a saved envelope.json (it is in timing.json)
+    times = "" if t is None else (
+        f"; sweep {t['sweep']:.2f} s, boundaries {t['boundaries']:.2f} s, specification "
+        f"{t['specification_and_verification']:.2f} s, total {t['total']:.2f} s")
+    print(f"  batch step {doc['batch']['max_step_s']:g} s{times}")
     print(f"  written to {out}/")
 
 
@@ -278,9 +279,10 @@ def _print_design(summary: dict, out: Path) -> None:
             print(f"    INCONCLUSIVE window (not verified): {sc['completion_reason']}")
     s = summary["solver"]
     solves = len(summary.get("mesh_history", [])) or 1
+    # the time is absent from a saved design.json (it is in timing.json)
+    took = f"{s['wall_time_s']:.2f} s in all, " if "wall_time_s" in s else ""
     print(f"  ipopt: {s['return_status']}, {s['iterations']} iterations"
-          f"{f' (last of {solves} solves)' if solves > 1 else ''}, "
-          f"{s['wall_time_s']:.2f} s in all, "
+          f"{f' (last of {solves} solves)' if solves > 1 else ''}, {took}"
           f"{s['transcription']['intervals']} intervals of degree {s['transcription']['degree']}")
     _print_requirements(summary)
     print(f"  written to {out}/")
