@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from designer.model.rotations import quat_derivative, quat_to_matrix
+from designer.model.rotations import quat_derivative
 
 OUTPUTS = ("attitude_error", "rate_error", "applied_moment", "command", "error_angle",
            "rate_error_magnitude")
@@ -43,7 +43,6 @@ error e (3) [rad], the rate error ė (3) [rad/s], the applied moment M (3)
 [N m], the unsaturated command u (3) [N m], the error angle φ [rad] and
 |ė| [rad/s] (14 values in all)."""
 
-CONTROL_COLUMNS = 14
 ERROR = slice(0, 3)
 RATE = slice(3, 6)
 APPLIED = slice(6, 9)
@@ -68,11 +67,9 @@ def errors(R, w, R_ref, w_ref):
     return e, rate, angle
 
 
-def gains(inertia, kp, kd, bandwidth, damping) -> tuple:
-    """(kp, kd) per axis [N m/rad, N m s/rad]: given, or from the bandwidth
-    ω_n [rad/s] and damping ratio ζ, ``kp = I ω_n²``, ``kd = 2 ζ ω_n I``."""
-    if bandwidth is None:
-        return kp, kd
+def modal_gains(inertia, bandwidth, damping) -> tuple:
+    """(kp, kd) per axis [N m/rad, N m s/rad] of the bandwidth ω_n [rad/s]
+    and damping ratio ζ: ``kp = I ω_n²``, ``kd = 2 ζ ω_n I``."""
     return inertia * bandwidth ** 2, 2 * damping * bandwidth * inertia
 
 
@@ -104,7 +101,6 @@ def block_derivative(q, w, M_state, e, u_sat, tau, inertia, M_dist):
 
 
 def attitude(block, w_ref0):
-    """Quaternion, rotation ``R_CB0`` and body rates [rad/s] of the core
-    from the loop's block."""
-    q = block[0:4]
-    return q, quat_to_matrix(q), block[4:7] + w_ref0
+    """Quaternion ``q_CB0`` and body rates [rad/s] of the core from the
+    loop's block (its rate offset plus the reference's rates at t = 0)."""
+    return block[0:4], block[4:7] + w_ref0

@@ -264,8 +264,7 @@ class SeparationModel:
         the prescribed ones (ideal control), or the control loop's states."""
         if self.control is None:
             return self.core_reference(t, mode)
-        q, _, w = control.attitude(x[self.control_slice()], self._reference_rates_at_start())
-        return q, w
+        return control.attitude(x[self.control_slice()], self._reference_rates_at_start())
 
     def _reference_rates_at_start(self):
         """The reference's body rates at t = 0 [rad/s]."""
@@ -574,8 +573,8 @@ class SeparationModel:
         inertia = self.vec("core.inertia")
         base = "core.control"
         if c.modal:
-            kp, kd = control.gains(inertia, None, None, self.vec(f"{base}.bandwidth_rad_s"),
-                                   self.vec(f"{base}.damping_ratio"))
+            kp, kd = control.modal_gains(inertia, self.vec(f"{base}.bandwidth_rad_s"),
+                                         self.vec(f"{base}.damping_ratio"))
         else:
             kp, kd = self.vec(f"{base}.kp"), self.vec(f"{base}.kd")
         return {"kp": kp, "kd": kd, "ki": self.vec(f"{base}.ki"), "inertia": inertia,

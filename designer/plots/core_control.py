@@ -7,7 +7,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from designer.model import control as core_control
+from designer.model import control as loop
 from designer.plots.figure import legend_outside, show_or_save
 
 EXCURSION_AXIS_FACTOR = 3.0
@@ -35,7 +35,7 @@ def plot_core_control(result, filename=None):
     summary = result.summary["core"]["control"]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8.5, 6.0), sharex=True, layout="constrained")
 
-    phi = np.degrees(rows[:, core_control.ANGLE])
+    phi = np.degrees(rows[:, loop.ANGLE])
     ax1.plot(t, phi, color="C0", label="attitude error φ")
     top = float(phi.max())
     exc = result.excursion
@@ -63,9 +63,9 @@ def plot_core_control(result, filename=None):
     if c.max_moment is not None:
         limits = [traj.model.value(traj.p, f"core.control.max_moment.{i}") for i in range(3)]
     for i in range(3):
-        ax2.plot(t, rows[:, core_control.APPLIED.start + i], color=f"C{i}", label=f"M{i + 1}")
+        ax2.plot(t, rows[:, loop.APPLIED.start + i], color=f"C{i}", label=f"M{i + 1}")
         # the limits of the axes that act (a still axis' limit would only clutter)
-        if limits is not None and np.abs(rows[:, core_control.APPLIED.start + i]).max() > 0.01 * limits[i]:
+        if limits is not None and np.abs(rows[:, loop.APPLIED.start + i]).max() > 0.01 * limits[i]:
             for sign in (1, -1):
                 ax2.axhline(sign * limits[i], color=f"C{i}", ls=":", lw=0.8)
     for s in summary["saturation"]:
