@@ -97,7 +97,12 @@ EVENT_TIME_TOL = 1e-9
 """s, convergence of the located spring contact times."""
 MAX_EVENT_PASSES = 8
 CHUNK = 4096
-"""Cases per call of a mapped function."""
+"""Cases per call of a mapped function, at most."""
+CHUNK_BYTES = 256e6
+"""Bytes of a chunk's clearance and deflection samples, at most: the chunk
+shrinks (by powers of two, to 32 cases) when its cases' samples would
+hold more. Its temporaries (the reordered copy, the reduction's) are about
+twice this again; a twelve-strap-on vehicle's 4,096 cases asked 9.5 GB."""
 SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release_delay.*",
                   "mechanism.duration",
                   "mechanism.thrusters.*.burn.*", "core.attitude_table.time.*")
@@ -579,8 +584,9 @@ class BatchEvaluator:
         parts = {}
         samples = {}
         for g in groups:
-            for start in range(0, len(g.index), self.chunk):
-                part = g.take(slice(start, start + self.chunk))
+            chunk = self._chunk_for(g, h)
+            for start in range(0, len(g.index), chunk):
+                part = g.take(slice(start, start + chunk))
                 idx = part.index
                 out = self._run_padded(part, P[idx], h)
                 parts[start, id(g)] = (idx, self._reduce(*out[:4]))
@@ -1014,6 +1020,30 @@ class BatchEvaluator:
         t, C, seg, _, D = self._run_chunk(group, P, h)
         return t[:n], C[:n], seg[:n], None, D[:n]
 
+    def _plan_steps(self, group: _Group, h):
+        """Each case's RK4 steps per segment (n, S), their lengths [s] and
+        the global step at each segment's end (n, S)."""
+        bounds = group.bounds
+        S_max = bounds.shape[1] - 1
+        length = bounds[:, 1:] - bounds[:, :-1]
+        real = np.arange(S_max)[None, :] < group.count[:, None]
+        steps = np.where(real, np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine, 0)
+        hs = length / np.maximum(steps, 1)
+        return steps, hs, np.cumsum(steps, axis=1)
+
+    def _chunk_for(self, group: _Group, h) -> int:
+        """Cases per chunk of this group: :attr:`chunk`, halved while the
+        chunk's samples would exceed :data:`CHUNK_BYTES` (the longest case's
+        steps, its samples per step, the observed rows)."""
+        _, _, ends = self._plan_steps(group, h)
+        observe = self._call("observe", 1)
+        rows = observe.nnz_out(0) + observe.nnz_out(1)
+        per_case = 8.0 * int(ends[:, -1].max()) * (self._samples + 1) * rows
+        chunk = self.chunk
+        while chunk > 32 and chunk * per_case > CHUNK_BYTES:
+            chunk //= 2
+        return chunk
+
     def _run_chunk(self, group: _Group, P, h):
         """Integrate one chunk of cases; sample times (n, K), clearance
         samples (n, K, R), segment of each sample (n, K), deflection
@@ -1028,17 +1058,14 @@ class BatchEvaluator:
         ran alone; the shorter sequences are padded with copies of their
         last sample (times equal: no parabola, no crossing joins them).
         States and derivatives pass from one step to the next through two
-        pairs of buffers bound to the compiled step (no copies)."""
+        pairs of buffers bound to the compiled step (no copies); the
+        samples are written case-major, so that each case's sequence is
+        one contiguous run (no transposed copy)."""
         n = len(P)
         M = self._samples
         bounds = group.bounds
         rows = np.arange(n)
-        S_max = bounds.shape[1] - 1
-        length = bounds[:, 1:] - bounds[:, :-1]
-        real = np.arange(S_max)[None, :] < group.count[:, None]
-        steps = np.where(real, np.maximum(1, np.ceil(length / h - 1e-9)).astype(int) * self._refine, 0)
-        hs = length / np.maximum(steps, 1)
-        ends = np.cumsum(steps, axis=1)
+        steps, hs, ends = self._plan_steps(group, h)
         total = ends[:, -1]
         G = int(total.max())
         g = np.arange(G)
@@ -1059,8 +1086,8 @@ class BatchEvaluator:
         F, F2, Fn = np.empty_like(X), np.empty_like(X), np.empty_like(X)
         step, observe = self._call("step", n), self._call("observe", n)
         R, D_rows = observe.nnz_out(0) // n, observe.nnz_out(1) // n
-        C = np.empty((G, n, M + 1, R))
-        D = np.empty((G, n, M + 1, D_rows))
+        C = np.empty((n, G, M + 1, R))
+        D = np.empty((n, G, M + 1, D_rows))
         nr = len(X) // n
         Ck, Dk = np.empty((n, M, R)), np.empty((n, M, D_rows))
         for k in range(G):
@@ -1078,16 +1105,16 @@ class BatchEvaluator:
                 new = fresh[:, k]
                 F.reshape(n, nr)[new] = Fn.reshape(n, nr)[new]
             step([X, F, tk, np.ascontiguousarray(H[:, k]), Pf, mode, dynamic], [X2, F2, Ck, Dk])
-            C[k, :, :M] = Ck  # (the compiled step writes contiguous buffers)
-            D[k, :, :M] = Dk
+            C[:, k, :M] = Ck  # (the compiled step writes contiguous buffers)
+            D[:, k, :M] = Dk
             X, X2 = X2, X
             F, F2 = F2, F
             if last[:, k].any():
                 Ce = np.empty((n, 1, R))
                 De = np.empty((n, 1, D_rows))
                 observe([X, np.ascontiguousarray(T_end[:, k]), Pf, mode, dynamic], [Ce, De])
-                C[k, :, M:] = Ce
-                D[k, :, M:] = De
+                C[:, k, M:] = Ce
+                D[:, k, M:] = De
         # each case's samples in its own order: its steps', each segment's end after its last step
         frac = np.arange(M) / M
         times = np.concatenate([T[:, :, None] + H[:, :, None] * frac, T_end[:, :, None]], axis=2)
@@ -1102,8 +1129,8 @@ class BatchEvaluator:
                         order[rows, count - 1][:, None])
         pad = np.arange(K)[None, :] >= count[:, None]
         seg_out = np.where(pad, -1 - np.arange(K)[None, :], np.take_along_axis(seg, pick, axis=1))
-        Cf = C.transpose(1, 0, 2, 3).reshape(n, G * (M + 1), R)
-        Df = D.transpose(1, 0, 2, 3).reshape(n, G * (M + 1), D_rows)
+        Cf = C.reshape(n, G * (M + 1), R)
+        Df = D.reshape(n, G * (M + 1), D_rows)
         return (np.take_along_axis(times, pick, axis=1), np.take_along_axis(Cf, pick[:, :, None], axis=1),
                 seg_out, None, np.take_along_axis(Df, pick[:, :, None], axis=1))
 

@@ -380,7 +380,9 @@ class NativeMap:
         if self.threads == 1 or self.pool is None:
             codes = [run(k) for k in range(self.threads)]
         else:
-            codes = list(self.pool.map(run, range(self.threads)))
+            # the first part on this thread: one hand-off fewer per call
+            others = [self.pool.submit(run, k) for k in range(1, self.threads)]
+            codes = [run(0)] + [f.result() for f in others]
         if any(codes):
             raise RuntimeError(f"evaluation of {self.n} cases failed")
 

@@ -72,6 +72,34 @@ def test_each_case_is_its_own_whatever_the_batch():
                                    rtol=0, atol=1e-12)
 
 
+
+def test_memory_bounded_chunks_change_no_result(monkeypatch):
+    """Chunks cut small by the memory bound (:data:`CHUNK_BYTES`) give
+    the same results, bit for bit, as one chunk: each case is integrated
+    alone by the same compiled functions, only more calls are made (the
+    bound kept a twelve-strap-on Monte Carlo's block under 1.4 GB, where
+    one chunk of 4,096 cases asked 9.5 GB)."""
+    import designer.batch.evaluator as evaluator_module
+    problem = _ring()
+    k = 40
+    values = _cases(k, 3)
+    one = BatchEvaluator(problem, step=STEP, core_moment=True).evaluate(values)
+    monkeypatch.setattr(evaluator_module, "CHUNK_BYTES", 1.0)  # every chunk at its floor
+    sizes = []
+    run_padded = BatchEvaluator._run_padded
+
+    def spy(self, group, P, h):
+        sizes.append(len(P))
+        return run_padded(self, group, P, h)
+
+    monkeypatch.setattr(BatchEvaluator, "_run_padded", spy)
+    cut = BatchEvaluator(problem, step=STEP, core_moment=True).evaluate(values)
+    assert max(sizes) == 32  # the floor: the 40 cases were cut
+    for name in one.min_clearance:
+        np.testing.assert_array_equal(cut.min_clearance[name], one.min_clearance[name])
+        np.testing.assert_array_equal(cut.min_time[name], one.min_time[name])
+    np.testing.assert_array_equal(cut.core_moment_peak, one.core_moment_peak)
+
 @pytest.mark.slow
 def test_asynchronous_springs_agree_with_the_simulator():
     """Cases of different release orders against the single-case simulator
