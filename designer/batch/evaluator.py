@@ -105,7 +105,9 @@ hold more. Its temporaries (the reordered copy, the reduction's) are about
 twice this again; a twelve-strap-on vehicle's 4,096 cases asked 9.5 GB."""
 SCHEDULE_PATHS = ("problem.duration", "strapons.release_time", "strapons.release_delay.*",
                   "mechanism.duration",
-                  "mechanism.thrusters.*.burn.*", "core.attitude_table.time.*")
+                  "mechanism.thrusters.*.burn.*", "mechanism.thrusters.*.ignition_delay",
+                  "core.attitude_table.time.*", "strapons.thrust.curve.time.*",
+                  "mechanism.thrusters.*.curve.time.*", "core.thrust_curve.time.*")
 """Parameters that :func:`designer.simulation.trajectory.schedule` reads for the time events."""
 MOMENT = "core_moment"
 """Internal channel name of the core moment (observed as -|M|, a minimum)."""
@@ -669,6 +671,8 @@ class BatchEvaluator:
             for k in range(len(m.thrusters)):
                 points += [event_time(m, PT, ("ignition", j, k)), event_time(m, PT, ("cutoff", j, k))]
         points += [event_time(m, PT, ("table", None, k)) for k in range(m.n_table)]
+        points += [event_time(m, PT, ("curve", c, i)) for c, use in enumerate(m.curves)
+                   for i in range(use.nodes)]
         bp = np.stack([np.broadcast_to(np.asarray(t, dtype=float), end.shape) for t in points], axis=1) \
             if points else np.zeros((len(P), 0))
         cand = np.round(np.column_stack([np.zeros(len(P)), bp, end]), 12)

@@ -83,6 +83,10 @@ def phases_of(traj: Trajectory, tol: float = 1e-9) -> list[Phase]:
             for k in range(model.n_table):
                 if idx == L.table_segment(k) and b.mode[idx]:
                     bd.time_events.append(("table", None, k))
+            for c, use in enumerate(getattr(model, "curves", ())):
+                for i in range(use.nodes):
+                    if idx == L.curve_segment(c, i) and b.mode[idx]:
+                        bd.time_events.append(("curve", c, i))
         # a spring whose contact flag changed at a time event (e.g. at release)
         # is not a state event
         if bd.releases:

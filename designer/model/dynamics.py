@@ -102,6 +102,31 @@ class Body:
 
 
 @dataclass(frozen=True)
+class Curve:
+    """One use of a thrust-time curve (:class:`designer.problem.vehicle.ThrustCurve`).
+
+    Attributes
+    ----------
+    prefix : str
+        Key path of the curve (``strapons.thrust.curve``,
+        ``mechanism.thrusters.<k>.curve``, ``core.thrust_curve``).
+    start : tuple or None
+        The time event the curve's time counts from (``("release", j,
+        None)``, ``("ignition", j, k)``), None for t = 0.
+    nodes : int
+        Its number of nodes; one mode flag per segment, the last one the
+        hold after the last node.
+    strapon : int or None
+        The strap-on it acts on (None: the core).
+    """
+
+    prefix: str
+    start: tuple | None
+    nodes: int
+    strapon: int | None
+
+
+@dataclass(frozen=True)
 class ModeLayout:
     """Positions of the hybrid-mode flags in the ``mode`` vector."""
 
@@ -109,11 +134,13 @@ class ModeLayout:
     n_springs: int
     n_thrusters: int
     n_table: int
+    curves: tuple = ()  # (strap-on or None, nodes) of each curve use, in the model's order
 
     @property
     def size(self) -> int:
         n = self.n_strapons
-        return n + n * self.n_springs + n * self.n_thrusters + n + self.n_table
+        return n + n * self.n_springs + n * self.n_thrusters + n + self.n_table + \
+            sum(nodes for _, nodes in self.curves)
 
     def released(self, j: int) -> int:
         return j - 1
@@ -130,11 +157,38 @@ class ModeLayout:
     def table_segment(self, k: int) -> int:
         return self.n_strapons * (2 + self.n_springs + self.n_thrusters) + k
 
+    def curve_segment(self, c: int, i: int) -> int:
+        """Flag of segment i of curve use c (on from node i to node i+1;
+        the last one from the last node on)."""
+        return self.n_strapons * (2 + self.n_springs + self.n_thrusters) + self.n_table + \
+            sum(nodes for _, nodes in self.curves[:c]) + i
+
     def of_strapon(self, j: int) -> list[int]:
         """Every flag of strap-on j: released, its springs' contacts, its
-        thrusters, its black box."""
+        thrusters, its black box, its curves' segments."""
+        own = [self.curve_segment(c, i) for c, (owner, nodes) in enumerate(self.curves)
+               if owner == j for i in range(nodes)]
         return ([self.released(j)] + [self.contact(j, k) for k in range(self.n_springs)]
-                + [self.thruster(j, k) for k in range(self.n_thrusters)] + [self.black_box(j)])
+                + [self.thruster(j, k) for k in range(self.n_thrusters)] + [self.black_box(j)] + own)
+
+
+def curve_uses(problem) -> list[Curve]:
+    """Every use of a thrust-time curve in ``problem``: the core's, then per
+    separating strap-on its tail-off and its thrusters' curves."""
+    out = []
+    if problem.core.thrust_curve is not None:
+        out.append(Curve("core.thrust_curve", None, len(problem.core.thrust_curve.time), None))
+    m = problem.mechanism
+    thrusters = list(m.thrusters) if m.type == "thrusters" else []
+    tail = problem.strapons.thrust.curve
+    for j in problem.separating:
+        if tail is not None:
+            out.append(Curve("strapons.thrust.curve", ("release", j, None), len(tail.time), j))
+        for k, thruster in enumerate(thrusters):
+            if thruster.curve is not None:
+                out.append(Curve(f"mechanism.thrusters.{k}.curve", ("ignition", j, k),
+                                 len(thruster.curve.time), j))
+    return out
 
 
 class SeparationModel:
@@ -186,7 +240,9 @@ class SeparationModel:
         self.thrusters = list(m.thrusters) if m.type == "thrusters" else []
         table = problem.core.attitude_table
         self.n_table = len(table.time) if table is not None else 0
-        self.modes = ModeLayout(self.n, len(self.springs), len(self.thrusters), self.n_table)
+        self.curves = curve_uses(problem)
+        self.modes = ModeLayout(self.n, len(self.springs), len(self.thrusters), self.n_table,
+                                tuple((c.strapon, c.nodes) for c in self.curves))
         self.control = problem.core.control
         self.aero = problem.aerodynamics
         self.nx = CORE_STATES + STRAPON_STATES * self.n + (CONTROL_STATES if self.control else 0)
@@ -292,6 +348,37 @@ class SeparationModel:
             theta = theta + flag * (angles[k] + slope * (t - times[k]))
             theta_dot = theta_dot + flag * slope
         return quat_from_321(theta), rates_from_321(theta, theta_dot)
+
+    # ------------------------------------------------------------------
+    # thrust-time curves
+
+    def curve_factor(self, prefix: str, strapon: int | None, t, mode, start_time=0.0):
+        """The factor of the curve at ``prefix`` used on ``strapon`` at
+        ``t`` (its segment's flag times the linear interpolation, the last
+        value held); None when there is no such curve (the thrust is then
+        built exactly as without curves). ``start_time`` [s] (symbolic) is
+        the time the curve counts from."""
+        use = next((c for c, u in enumerate(self.curves) if u.prefix == prefix and u.strapon == strapon),
+                   None)
+        if use is None:
+            return None
+        K = self.curves[use].nodes
+        times = [self.par(f"{prefix}.time.{i}") for i in range(K)]
+        factors = [self.par(f"{prefix}.factor.{i}") for i in range(K)]
+        tau = t - start_time
+        value = mode[self.modes.curve_segment(use, K - 1)] * factors[K - 1]
+        for i in range(K - 1):
+            slope = (factors[i + 1] - factors[i]) / (times[i + 1] - times[i])
+            value = value + mode[self.modes.curve_segment(use, i)] * (factors[i] + slope * (tau - times[i]))
+        return value
+
+    def _release_time(self, j: int):
+        return self.par("strapons.release_time") + self.par(f"strapons.release_delay.{j - 1}")
+
+    @staticmethod
+    def _times(level, factor):
+        """``level`` times a curve's factor (``level`` itself without a curve)."""
+        return level if factor is None else level * factor
 
     # ------------------------------------------------------------------
     # kinematics
@@ -496,19 +583,24 @@ class SeparationModel:
                 out[j, k] = (deflection, S, nu)
         return out
 
-    def strapon_body_loads(self, bodies, j: int, mode):
+    def strapon_body_loads(self, bodies, j: int, mode, t=None):
         """Force and moment on strap-on j from residual thrust, side thrusters
-        and a finite black box, in its body axes [N, N m] (Eqs. 4, 5, 15)."""
+        and a finite black box, in its body axes [N, N m] (Eqs. 4, 5, 15);
+        ``t`` [s] for thrust-time curves."""
         own = lambda key: self.par(f"strapons.{key}.{j - 1}")  # noqa: E731  (this strap-on's entry)
+        release = self._release_time(j)
         F = forces.thrust_vector(
-            self.par("strapons.thrust.magnitude") * own("thrust_factor"),
+            self._times(self.par("strapons.thrust.magnitude") * own("thrust_factor"),
+                        self.curve_factor("strapons.thrust.curve", j, t, mode, release)),
             (self.par("strapons.thrust.cant_deg") + own("cant_error_deg")) * DEG,
             (self.par("strapons.thrust.cant_azimuth_deg") + own("cant_azimuth_error_deg")) * DEG)
         M = ca.cross(self.vec("strapons.thrust.point"), F)
         for k in range(len(self.thrusters)):
             base = f"mechanism.thrusters.{k}"
+            ignition = release + self.par(f"{base}.burn.0") + self.par(f"{base}.ignition_delay")
             Fk = mode[self.modes.thruster(j, k)] * forces.thrust_vector(
-                self.par(f"{base}.thrust"), self.par(f"{base}.cant_deg") * DEG,
+                self._times(self.par(f"{base}.thrust"), self.curve_factor(f"{base}.curve", j, t, mode, ignition)),
+                self.par(f"{base}.cant_deg") * DEG,
                 self.par(f"{base}.cant_azimuth_deg") * DEG)
             F = F + Fk
             M = M + ca.cross(self.vec(f"{base}.point"), Fk)
@@ -528,14 +620,15 @@ class SeparationModel:
         bodies = self.bodies(xe, t, mode)
         springs = self.spring_forces(bodies, mode)
         core = bodies[0]
-        F_core = ca.mtimes(core.R, ca.vertcat(self.par("core.thrust"), 0, 0))
+        F_core = ca.mtimes(core.R, ca.vertcat(
+            self._times(self.par("core.thrust"), self.curve_factor("core.thrust_curve", None, t, mode)), 0, 0))
         parts = []
         I = self.vec("strapons.inertia")
         m = self.par("strapons.mass")
         prox = self.proximity_loads(bodies, mode) if self.aero is not None else None
         for j in range(1, self.n + 1):
             b = bodies[j]
-            F_b, M_b = self.strapon_body_loads(bodies, j, mode)
+            F_b, M_b = self.strapon_body_loads(bodies, j, mode, t)
             load = self.aero_load(b, "strapons") if self.aero is not None else None
             if load is not None:
                 F_b, M_b = F_b + load[0], M_b + load[1]

@@ -64,10 +64,28 @@ def strapon_spring_energy(model: SeparationModel, p):
 
 
 def strapon_impulse(model: SeparationModel, p):
-    """Side-thruster impulse of one strap-on [N s], Σ T_k (cut-off - ignition).
+    """Side-thruster impulse of one strap-on [N s], Σ T_k ∫ factor_k over
+    the burn (T_k (cut-off - ignition) for a thruster without a curve).
 
     ``p`` is the parameter vector, numbers or CasADi symbols."""
-    return sum(p[model.index[f"mechanism.thrusters.{k}.thrust"]]
-               * (p[model.index[f"mechanism.thrusters.{k}.burn.1"]]
-                  - p[model.index[f"mechanism.thrusters.{k}.burn.0"]])
-               for k in range(len(model.thrusters)))
+    out = 0
+    for k, thruster in enumerate(model.thrusters):
+        base = f"mechanism.thrusters.{k}"
+        duration = p[model.index[f"{base}.burn.1"]] - p[model.index[f"{base}.burn.0"]]
+        if thruster.curve is not None:
+            duration = curve_integral(model, p, f"{base}.curve", len(thruster.curve.time), duration)
+        out = out + p[model.index[f"{base}.thrust"]] * duration
+    return out
+
+
+def curve_integral(model: SeparationModel, p, prefix: str, nodes: int, span):
+    """∫_0^span of the thrust-time curve at ``prefix`` [s]: trapezoids of
+    its segments clipped to [0, span], the last value held beyond."""
+    t = [p[model.index[f"{prefix}.time.{i}"]] for i in range(nodes)]
+    f = [p[model.index[f"{prefix}.factor.{i}"]] for i in range(nodes)]
+    out = 0
+    for i in range(nodes - 1):
+        a = ca.fmin(ca.fmax(span, t[i]), t[i + 1])
+        fa = f[i] + (f[i + 1] - f[i]) * (a - t[i]) / (t[i + 1] - t[i])
+        out = out + 0.5 * (f[i] + fa) * (a - t[i])
+    return out + f[-1] * ca.fmax(span - t[-1], 0)

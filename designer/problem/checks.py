@@ -37,6 +37,7 @@ def check_semantics(p: Problem, raw: dict) -> None:
     _check_sizes(p, fail)
     _check_bodies(p, fail)
     _check_attitude_table(p, fail)
+    _check_thrust_curves(p, fail)
     _check_ring(p, fail)
     _check_mechanism(p, raw.get("mechanism", {}), fail)
     scenarios.check(p, fail)
@@ -153,6 +154,25 @@ def _check_attitude_table(p: Problem, fail: Fail) -> None:
     for k in range(1, len(table.time)):
         if not table.time[k] > table.time[k - 1]:
             fail(f"core.attitude_table.time[{k}]", "times must increase")
+
+
+def _check_thrust_curves(p: Problem, fail: Fail) -> None:
+    curves = [("core.thrust_curve", p.core.thrust_curve),
+              ("strapons.thrust.curve", p.strapons.thrust.curve)]
+    if p.mechanism.type == "thrusters":
+        curves += [(f"mechanism.thrusters[{k}].curve", t.curve)
+                   for k, t in enumerate(p.mechanism.thrusters)]
+    for path, curve in curves:
+        if curve is None:
+            continue
+        if len(curve.factor) != len(curve.time):
+            fail(f"{path}.factor", f"has {len(curve.factor)} entries but time has {len(curve.time)}")
+        if curve.time[0] != 0.0:
+            fail(f"{path}.time[0]", "must be 0 (the curve starts at its release, ignition or t = 0)")
+        for k in range(1, len(curve.time)):
+            if not curve.time[k] > curve.time[k - 1]:
+                fail(f"{path}.time[{k}]", f"times must increase ({curve.time[k]:g} s after "
+                                          f"{curve.time[k - 1]:g} s)")
 
 
 def _check_ring(p: Problem, fail: Fail) -> None:

@@ -89,6 +89,17 @@ class AttitudeTable(StrictModel):
     angles_deg: list[Angles] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
 
 
+class ThrustCurve(StrictModel):
+    """A thrust-time curve: ``factor[k]`` multiplies the thrust level at
+    ``time[k]`` [s] after the curve's start (the strap-on's release, the
+    thruster's ignition, t = 0 for the core); linear between the nodes and
+    held after the last (docs/conventions.md, "Thrust-time curves"). Its
+    nodes are time events of the integrator: no step straddles a kink."""
+
+    time: list[Time] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
+    factor: list[Factor] = Field(min_length=2, max_length=int(limits.TABLE_ROWS.value))
+
+
 class CoreControl(StrictModel):
     """``[core.control]``: the core's attitude under its control system
     (docs/conventions.md, "The core's control loop").
@@ -143,18 +154,21 @@ class Core(StrictModel):
     forward_length: LengthOrInf = math.inf
     aft_length: LengthOrInf = math.inf
     thrust: SignedForce = 0.0
+    thrust_curve: ThrustCurve | None = None  # absent: constant thrust
     rates: Rates = [0.0, 0.0, 0.0]
     attitude_table: AttitudeTable | None = None
     control: CoreControl | None = None  # absent: ideal control (the attitude prescribed)
 
 
 class StraponThrust(StrictModel):
-    """``[strapons.thrust]``: constant residual (tail-off) thrust."""
+    """``[strapons.thrust]``: residual (tail-off) thrust, constant or
+    ``magnitude`` times a curve over the time since release."""
 
     magnitude: Force = 0.0
     point: Point = [0.0, 0.0, 0.0]
     cant_deg: Angle = 0.0
     cant_azimuth_deg: Angle = 0.0
+    curve: ThrustCurve | None = None  # absent: constant
 
 
 PER_STRAPON_DEFAULTS = {
@@ -241,6 +255,8 @@ class Thruster(StrictModel):
     cant_deg: Angle = 90.0
     cant_azimuth_deg: Angle = 0.0
     burn: tuple[Time, Time]
+    ignition_delay: Time = 0.0  # s: the burn starts and ends this late after its commands
+    curve: ThrustCurve | None = None  # thrust times a curve over the time since ignition
 
 
 class Mechanism(StrictModel):

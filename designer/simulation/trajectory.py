@@ -218,6 +218,7 @@ class Schedule:
     black_box: dict  # j -> (start, stop) [s] of a finite black box
     table_times: list  # core attitude table times [s]
     impulsive: bool
+    curve_times: list = field(default_factory=list)  # per curve use, its nodes' times [s]
 
     def breakpoints(self) -> list[float]:
         pts = list(self.release.values())
@@ -226,6 +227,8 @@ class Schedule:
         for a, b in self.black_box.values():
             pts += [a, b]
         pts += self.table_times
+        for times in self.curve_times:
+            pts += times
         return [t for t in pts if 0 <= t <= self.end]
 
 def event_time(model: SeparationModel, p, event):
@@ -234,9 +237,10 @@ def event_time(model: SeparationModel, p, event):
     the simulator's schedule and the optimiser's phase boundaries).
 
     Kinds: ``release`` (of strap-on j: the ring's release time plus its
-    own delay), ``ignition`` and ``cutoff`` (of thruster k on strap-on j),
-    ``black_box_end`` (strap-on j), ``table`` (node k of the core's
-    attitude table).
+    own delay), ``ignition`` and ``cutoff`` (of thruster k on strap-on j,
+    its ignition delay included), ``black_box_end`` (strap-on j), ``table``
+    (node k of the core's attitude table), ``curve`` (node k of the model's
+    curve use j, :attr:`SeparationModel.curves`: its start plus the node's time).
     """
     first, *rest = _event_terms(model, event)
     out = p[first]
@@ -253,14 +257,17 @@ def _event_terms(model: SeparationModel, event) -> tuple:
         kind, j, k = event
         index = model.index
         release = ()
-        if j is not None:
+        if j is not None and kind != "curve":
             release = (index["strapons.release_time"], index[f"strapons.release_delay.{j - 1}"])
         if kind == "release":
             terms = release
-        elif kind == "ignition":
-            terms = release + (index[f"mechanism.thrusters.{k}.burn.0"],)
-        elif kind == "cutoff":
-            terms = release + (index[f"mechanism.thrusters.{k}.burn.1"],)
+        elif kind in ("ignition", "cutoff"):
+            terms = release + (index[f"mechanism.thrusters.{k}.burn.{0 if kind == 'ignition' else 1}"],
+                               index[f"mechanism.thrusters.{k}.ignition_delay"])
+        elif kind == "curve":
+            use = model.curves[j]
+            start = _event_terms(model, use.start) if use.start is not None else ()
+            terms = start + (index[f"{use.prefix}.time.{k}"],)
         elif kind == "black_box_end":
             terms = release + (index["mechanism.duration"],)
         elif kind == "table":
@@ -294,7 +301,8 @@ def schedule(model: SeparationModel, p: np.ndarray) -> Schedule:
         if not impulsive:
             black_box = {j: (release[j], at("black_box_end", j, None)) for j in model.separating}
     table = [at("table", None, k) for k in range(model.n_table)]
-    return Schedule(end, samples, release, burns, black_box, table, impulsive)
+    curves = [[at("curve", c, i) for i in range(use.nodes)] for c, use in enumerate(model.curves)]
+    return Schedule(end, samples, release, burns, black_box, table, impulsive, curves)
 
 def time_modes(model: SeparationModel, sched: Schedule, t_mid: float, mode: np.ndarray) -> np.ndarray:
     """``mode`` with the time-driven flags set for an interval containing ``t_mid``."""
@@ -310,6 +318,11 @@ def time_modes(model: SeparationModel, sched: Schedule, t_mid: float, mode: np.n
         seg = bisect.bisect_right(sched.table_times, t_mid) - 1
         for k in range(model.n_table):
             mode[L.table_segment(k)] = 1.0 if k == min(seg, model.n_table - 1) else 0.0
+    for c, times in enumerate(sched.curve_times):
+        # before its start no segment is on (its thrust acts only once it has started)
+        seg = bisect.bisect_right(times, t_mid) - 1
+        for i in range(len(times)):
+            mode[L.curve_segment(c, i)] = 1.0 if i == min(seg, len(times) - 1) else 0.0
     return mode
 
 # --------------------------------------------------------------------------
