@@ -67,6 +67,9 @@ class BodyCoefficients:
         ``(alpha_deg, beta_deg, values)``: the axes [deg] and, for each of
         C_A, C_Y, C_N, C_l, C_m, C_n in that order, its values (a list of
         rows over α of values over β) or None when the table leaves it out.
+    force_factor, moment_factor : scalar
+        Uncertainty factors: multiply C_A, C_Y, C_N and C_l, C_m, C_n
+        (every term: constants, derivatives, table, damping).
     """
 
     area: Any
@@ -80,6 +83,8 @@ class BodyCoefficients:
     Cmq: Any
     Cnr: Any
     table: tuple | None = None
+    force_factor: Any = 1.0
+    moment_factor: Any = 1.0
 
 
 def free_stream_direction(alpha, beta):
@@ -141,7 +146,7 @@ def coefficients(c: BodyCoefficients, alpha, beta, rates, speed) -> list:
     scale = c.length / (2 * ca.fmax(speed, MIN_SPEED))
     out[4] = out[4] + c.Cmq * rates[1] * scale
     out[5] = out[5] + c.Cnr * rates[2] * scale
-    return out
+    return [v * c.force_factor for v in out[:3]] + [v * c.moment_factor for v in out[3:]]
 
 
 def loads(c: BodyCoefficients, R, w, v, air, q, speed):
@@ -199,11 +204,14 @@ class ProximityIncrements:
     values : list
         For each of ΔC_A, ΔC_Y, ΔC_N, ΔC_l, ΔC_m, ΔC_n: nested lists, one
         level per axis, or None when the table leaves it out.
+    factor : scalar
+        Uncertainty factor on every increment.
     """
 
     axes: list
     breakpoints: list
     values: list
+    factor: Any = 1.0
 
 
 def proximity_coordinates(core, strapon, core_diameter, strapon_diameter, height) -> dict:
@@ -247,7 +255,7 @@ def increments(table: ProximityIncrements, coordinates: dict) -> list:
     multilinear over the table's axes, the end values held beyond them
     (0 for a coefficient the table leaves out)."""
     weights = [hat_weights(coordinates[a], bp) for a, bp in zip(table.axes, table.breakpoints, strict=True)]
-    return [0 if v is None else multilinear(weights, v) for v in table.values]
+    return [0 if v is None else table.factor * multilinear(weights, v) for v in table.values]
 
 
 def increment_wrench(c: BodyCoefficients, dC: list, q):

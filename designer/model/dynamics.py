@@ -441,7 +441,7 @@ class SeparationModel:
             par("reference_area"), par("reference_length"), self.vec(f"{base}.moment_reference_point"),
             [par(f"{name}0") for name in COEFFICIENTS],
             par("CN_alpha"), par("CY_beta"), par("Cm_alpha"), par("Cn_beta"), par("Cmq"), par("Cnr"),
-            table)
+            table, par("force_factor"), par("moment_factor"))
 
     def aero_load(self, body: Body, key: str):
         """Force [N] and moment about the centre of mass [N m], body axes,
@@ -493,7 +493,8 @@ class SeparationModel:
 
         return aerodynamics.ProximityIncrements(
             list(t.axes), [[self.par(f"{base}.{a}.{i}") for i in range(n)] for a, n in zip(t.axes, shape)],
-            [nested(name) if getattr(t, name) is not None else None for name in COEFFICIENTS])
+            [nested(name) if getattr(t, name) is not None else None for name in COEFFICIENTS],
+            self.par(f"{base}.factor"))
 
     def proximity_coordinates(self, bodies, j: int) -> dict:
         """Strap-on j's coordinates relative to the core (gap [m], axial [m],

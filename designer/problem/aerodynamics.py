@@ -29,7 +29,7 @@ from typing import Annotated, Any, Literal, NoReturn
 from pydantic import BeforeValidator, Field
 
 from designer.problem import limits
-from designer.problem.types import Coordinate, Length, Point, StrictModel, _reject_bool, _within
+from designer.problem.types import Coordinate, Factor, Length, Point, StrictModel, _reject_bool, _within
 
 DynamicPressure = Annotated[float, BeforeValidator(_reject_bool), Field(ge=0),
                             _within(limits.DYNAMIC_PRESSURE)]  # Pa
@@ -100,6 +100,8 @@ class BodyAerodynamics(StrictModel):
     Cmq: Coefficient = 0.0                               # per unit q̂
     Cnr: Coefficient = 0.0                               # per unit r̂
     table: CoefficientTable | None = None
+    force_factor: Factor = 1.0                           # uncertainty factor on C_A, C_Y, C_N
+    moment_factor: Factor = 1.0                          # uncertainty factor on C_l, C_m, C_n
 
 
 PROXIMITY_AXES = ("gap", "axial", "theta2", "theta3")
@@ -136,6 +138,7 @@ class ProximityTable(StrictModel):
     theta2: Annotated[list[Incidence], _AXIS] | None = None      # deg
     theta3: Annotated[list[Incidence], _AXIS] | None = None      # deg
     outside: Literal["hold", "refuse"] = "hold"
+    factor: Factor = 1.0                                 # uncertainty factor on every increment
     CA: _Grid = None
     CY: _Grid = None
     CN: _Grid = None

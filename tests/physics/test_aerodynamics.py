@@ -154,6 +154,28 @@ def test_constant_coefficients_and_a_table_give_the_analytic_load():
     assert rows[1, 0] == pytest.approx(-rows[2, 0], rel=1e-12) and rows[1, 0] == pytest.approx(a, rel=1e-12)
 
 
+def test_uncertainty_factors_scale_their_coefficient_groups():
+    """``force_factor`` multiplies C_A, C_Y, C_N (every term) and
+    ``moment_factor`` C_l, C_m, C_n (damping included): at t = 0 the force
+    is 1.3 times the nominal one and the moment about the reference point
+    0.7 times (1e-12 relative); the offset's moment follows the force.
+    These are the keys a Monte Carlo disperses per coefficient group."""
+    q, V, a, b = 42.0e3, 950.0, 4.0 * DEG, 2.5 * DEG
+    free = {"q": q, "speed": V, "alpha_deg": a / DEG, "beta_deg": b / DEG}
+    nominal = designer.simulate(_loaded_problem({**free, "strapons": ALL_COEFFICIENTS}),
+                                estimate_error=False).trajectory_solution
+    scaled = designer.simulate(_loaded_problem({**free, "strapons": {**ALL_COEFFICIENTS, "force_factor": 1.3,
+                                                                     "moment_factor": 0.7}}),
+                               estimate_error=False).trajectory_solution
+    r_ref = np.array(ALL_COEFFICIENTS["moment_reference_point"])
+    for j in (1, 2):
+        F0, M0 = nominal.evaluate("aerodynamics", [0.0])[0][0][j, 3:9].reshape(2, 3)
+        F1, M1 = scaled.evaluate("aerodynamics", [0.0])[0][0][j, 3:9].reshape(2, 3)
+        assert np.abs(F1 - 1.3 * F0).max() <= 1e-12 * np.abs(F0).max()
+        pure0, pure1 = M0 - np.cross(r_ref, F0), M1 - np.cross(r_ref, F1)
+        assert np.abs(pure1 - 0.7 * pure0).max() <= 1e-12 * np.abs(pure0).max()
+
+
 # --------------------------------------------------------------------------
 # a free strap-on pitching under C_mα
 

@@ -130,6 +130,19 @@ def test_constant_increments_give_the_analytic_load_and_the_exact_reaction():
     assert np.linalg.norm(out[1, 1, 6:9]) > 0.1
 
 
+def test_the_uncertainty_factor_scales_every_increment():
+    """``[aerodynamics.proximity] factor`` multiplies every ΔC: at t = 0 the
+    strap-on's increment load is 0.6 times the nominal one (1e-12), as is
+    the core's reaction."""
+    def rows(changes):
+        traj = designer.simulate(_constant_problem(changes), estimate_error=False).trajectory_solution
+        return traj.evaluate("aerodynamics", [0.0])[0][0]
+
+    nominal, scaled = rows({}), rows({"aerodynamics.proximity.factor": 0.6})
+    for j in (0, 1, 2):
+        assert np.abs(scaled[j, 3:9] - 0.6 * nominal[j, 3:9]).max() <= 1e-12 * np.abs(nominal[j, 3:9]).max()
+
+
 def test_multilinear_weights_match_scipy_and_hold_end_values():
     """Three axes: the tensor-product hat weights give scipy's
     RegularGridInterpolator inside and the clipped value outside."""
