@@ -168,10 +168,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="number of samples (default [dispersions] samples)")
     mc.add_argument("--seed", type=_count(0, 2 ** 63 - 1), default=None,
                     help="random seed (default [dispersions] seed)")
-    mc.add_argument("--workers", type=_count(1, 1024), default=None,
-                    help="start a local Dask cluster of K single-threaded workers")
-    mc.add_argument("--scheduler", default=None,
-                    help="address of a running Dask scheduler (e.g. tcp://host:8786)")
+    where = mc.add_mutually_exclusive_group()  # both given: argparse's usage error, exit 2
+    where.add_argument("--workers", type=_count(1, 1024), default=None, metavar="K",
+                       help="start a local Dask cluster of K single-threaded workers")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="address of a running Dask scheduler (e.g. tcp://host:8786)")
     mc.add_argument("--threads", type=_count(1, 1024), default=2,
                     help="cores of a local run without Dask (default 2)")
     mc.add_argument("--out", type=Path, default=None,

@@ -61,6 +61,8 @@ def written(folder: Path, keep=()) -> list[str]:
     ["montecarlo", MC, "--threads", "0"],
     ["montecarlo", MC, "--workers", "0"],
     ["montecarlo", MC, "--seed", "-1"],
+    ["montecarlo", MC, "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"],
+    ["envelope", SIMPLE, "--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"],
     ["envelope", SIMPLE, "--threads", "0"],
     ["envelope", SIMPLE, "--threads", "two"],
 ], ids=lambda a: " ".join(str(x) for x in a)[-60:] or "none")
