@@ -4,7 +4,8 @@ results folder.
 The page summarises whatever results of this tool the folder holds — a
 simulation (``summary.json``), a design (``design.json``, ``design.toml``),
 an envelope (``envelope.json``), a comparison (``comparison.json``,
-or ``.csv``) or a Monte Carlo run (``montecarlo.json``, ``worst/``)
+or ``.csv``), a Monte Carlo run (``montecarlo.json``, ``worst/``) or a
+rare-event estimate (``rare_event.json``)
 — one section per kind: a headline verdict, the key numbers as small
 tables (units in the headers) and every figure of the folder embedded as a
 base64 data URI. Nothing on the page points outside it (no scripts, fonts,
@@ -14,7 +15,7 @@ The page only reads saved results (never live solver objects); a key that
 a document lacks is skipped, one it has but the page does not know is
 ignored. This module assembles the page; the numbers of each kind are
 shaped as text by its own module (``simulation``, ``design``,
-``envelope``, ``comparison``, ``montecarlo``), and every piece of markup
+``envelope``, ``comparison``, ``montecarlo``, ``rare_event``), and every piece of markup
 is in the Jinja2 templates beside them (``page.html.j2``, one body
 template per kind, the macros of ``macros.html.j2``).
 
@@ -34,7 +35,7 @@ from pathlib import Path
 import jinja2
 import markupsafe
 
-from designer.reports import comparison, design, envelope, montecarlo, simulation
+from designer.reports import comparison, design, envelope, montecarlo, rare_event, simulation
 from designer.reports.figures import embedded, figure_files, order
 from designer.reports.folder import listing, read_json, regular, toml_description
 from designer.reports.text import file_size, fmt, looks_numeric, verdict
@@ -72,6 +73,8 @@ KINDS = (
           lambda stem: stem.startswith("comparison"), comparison.shape),
     _Kind("montecarlo", "Monte Carlo", "montecarlo.json", ("montecarlo.json",),
           lambda stem: stem.startswith(("montecarlo", "mc_")), montecarlo.shape),
+    _Kind("rare_event", "Rare event", "rare_event.json", ("rare_event.json",),
+          lambda stem: stem.startswith("rare_event"), rare_event.shape),
 )
 """The results this tool writes, in the order of the page."""
 
