@@ -162,6 +162,16 @@ def design_toml(problem, variables: dict) -> str:
     except OSError:
         doc = tomlkit.document()
         doc.update(editable_data(problem))
+    data = editable_data(problem)
+    for path, file in problem.csv_tables.items():
+        # the design file lives elsewhere: its tables are written out, not named
+        node, value = doc, data
+        for part in path.split("."):
+            node = node[int(part)] if part.isdigit() else node[part]
+            value = value[int(part)] if part.isdigit() else value[part]
+        node.clear()
+        node.update(value)
+        node.comment(f"from {Path(file).name}")
     for path, value in variables.items():
         node = doc
         parts = path.split(".")

@@ -17,6 +17,7 @@ from designer.problem.checks import check_semantics
 from designer.problem.paths import NOT_PARAMETERS, editable_data, numeric_leaves, problem_data, set_path
 from designer.problem.schema import Problem
 from designer.problem.suggest import did_you_mean, not_a_key
+from designer.problem.tables import inline_csv_tables
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -65,15 +66,18 @@ def load_problem(path: str | Path) -> Problem:
     except RecursionError:
         raise ProblemError("", "not a problem file: tables or arrays nested too deeply", source) \
             from None
-    return problem_from_dict(data, source=source)
+    return problem_from_dict(data, source=source, base=path.parent)
 
 
-def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
+def problem_from_dict(data: dict, source: str = "<dict>", base: Path | None = None) -> Problem:
     """Validate a problem given as a (TOML-like) dictionary.
 
-    See :func:`load_problem`.
+    See :func:`load_problem`. ``base`` is the folder of the CSV files its
+    tables name (:mod:`designer.problem.tables`; default the current one).
     """
+    data, csv_files = inline_csv_tables(data, base, source)
     problem = _validated(data, source)
+    problem._csv_tables = csv_files
     # every value a study sets passes the same checks, before any work
     for where, values in (*value_sets.scenario_sets(problem), *value_sets.axis_sets(problem),
                           *value_sets.dispersion_sets(problem, problem.dispersion_spec()),
@@ -143,7 +147,9 @@ def with_values(problem: Problem, values: dict | None, where: str = "values=") -
     if not values:
         return problem
     try:
-        return _validated(data, problem.source)
+        out = _validated(data, problem.source)
+        out._csv_tables = problem.csv_tables  # its tables still came from those files
+        return out
     except ProblemError as exc:
         raise ProblemError(exc.path, f"{exc.message} (the value comes from {where})",
                            problem.source) from None

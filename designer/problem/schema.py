@@ -48,12 +48,19 @@ class Problem(StrictModel):
     envelope: Envelope | None = None
     dispersions: dict[str, Any] | None = None
     _source: str = PrivateAttr(default="<dict>")
+    _csv_tables: dict = PrivateAttr(default_factory=dict)  # key path -> the CSV file it was read from
 
     # ------------------------------------------------------------------
     @property
     def source(self) -> str:
         """The file the problem was read from (for messages)."""
         return self._source
+
+    @property
+    def csv_tables(self) -> dict[str, str]:
+        """Key path (dotted) of each table read from a CSV file -> that
+        file (:mod:`designer.problem.tables`)."""
+        return dict(self._csv_tables)
 
     @property
     def name(self) -> str:
