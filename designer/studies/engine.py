@@ -159,13 +159,14 @@ def _run_dask(engine: Engine, task, job, todo, finished) -> None:
     with dask_client(engine) as client:
         # one copy of the job per worker (a list: scatter would split a dict)
         job_future = client.scatter([job], broadcast=True)[0]
-        futures = {client.submit(_serially, task, job_future, b, pure=False): b for b in todo}
+        futures = {client.submit(one_at_a_time, task, job_future, b, pure=False): b for b in todo}
         for future in as_completed(futures):
             finished(futures[future], future.result())
 
-def _serially(task: Callable, shared, item):
-    """``task(shared, item)``, one task at a time in this process (:data:`_ONE_AT_A_TIME`)."""
+def one_at_a_time(task: Callable, shared, item):
+    """``task(shared, item)``, one task at a time in this process
+    (:data:`_ONE_AT_A_TIME`): the studies' blocks and the multistart's solves."""
     with _ONE_AT_A_TIME:
         return task(shared, item)
 
-__all__ = ["Engine", "dask_client", "run_blocks"]
+__all__ = ["Engine", "dask_client", "one_at_a_time", "run_blocks"]
