@@ -491,6 +491,7 @@ def _specification(problem, evaluator, axes, scenarios, common, common_boundary,
         ell_C, ell_d = region.largest_ellipse(poly)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
         return {"status": f"no convex inner region found ({exc})"}
+    box_c, box_w, ell_C = region.within_unit_square(box_c, box_w, ell_C, ell_d)
     verify_problem = _verification_problem(problem, criteria, margin)
 
     def box_points(scale):

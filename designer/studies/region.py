@@ -266,6 +266,22 @@ def largest_box(poly: Polygon, center: np.ndarray | None = None) -> tuple[np.nda
     _solve(prob)
     return (np.array(c.value) if center is None else c), np.array(w.value)
 
+def within_unit_square(box_c, box_w, ell_C, ell_d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The box and the ellipse inside the swept square [0, 1]²: the convex
+    programs keep them in only to their solvers' tolerance (a box found
+    1.7e-4 Pa below q = 0, a value no problem file may hold), so the box
+    is cut to the square and the ellipse shrunk about its centre until its
+    extent fits (changes of the order of the tolerance)."""
+    lower, upper = box_c - box_w, box_c + box_w
+    if np.any(lower < 0.0) or np.any(upper > 1.0):  # (else untouched, to the last bit)
+        lower, upper = np.clip(lower, 0.0, 1.0), np.clip(upper, 0.0, 1.0)
+        box_c, box_w = (lower + upper) / 2, (upper - lower) / 2
+    extent = np.sqrt(np.sum(ell_C ** 2, axis=1))  # half-extent along each axis
+    room = np.clip(np.minimum(ell_d, 1.0 - ell_d), 0.0, None)
+    if np.any(extent > room):
+        ell_C = ell_C * float(np.min(np.where(extent > 0, room / np.maximum(extent, 1e-300), 1.0)))
+    return box_c, box_w, ell_C
+
 def _solve(prob) -> None:
     import cvxpy as cp
 
