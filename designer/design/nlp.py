@@ -327,9 +327,13 @@ class DesignNLP:
     def __init__(self, problem, scenarios: list[dict], start: dict, intervals: int,
                  verbose: bool = False, max_iter: int = 3000, max_wall_time: float | None = None):
         spec = problem.design
-        cm = compiled_model(problem)
+        cm = compiled_model(problem)  # the simulator's: the starting trajectories
+        # the transcription's model: the same, its aerodynamic tables in their C1
+        # form (linear interpolation's kinks inside an interval cut collocation's
+        # convergence to first order); the optimum is verified on the simulator's
+        cm_nlp = compiled_model(problem, smooth_tables=True)
         model = cm.model
-        fns = cm.functions
+        fns = cm_nlp.functions
         margin = spec.margin if spec.margin is not None else problem.clearance.margin
         scheme = Scheme.build(spec.transcription.degree, spec.transcription.scheme)
         zone_fn = zone_criterion.build(model)
@@ -373,7 +377,7 @@ class DesignNLP:
                                       representatives(model, traj.p, orbit), orbit))
 
         design_rows = [i for i, path in enumerate(model.paths) if path in which]
-        fixed, smooth_fn, labels = shared_point_functions(cm, design_rows, spec.criteria)
+        fixed, smooth_fn, labels = shared_point_functions(cm_nlp, design_rows, spec.criteria)
         errors_fn = _control_errors_function(model)
         calls: list = []  # every mapped model call, for the assembled Jacobian
         moment_weighted = (spec.objective in ("core_moment_peak", "core_moment_rms")

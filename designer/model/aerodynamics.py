@@ -85,6 +85,7 @@ class BodyCoefficients:
     table: tuple | None = None
     force_factor: Any = 1.0
     moment_factor: Any = 1.0
+    smooth: bool = False  # the table by smooth_weights (the design NLP's form), not hat_weights
 
 
 def free_stream_direction(alpha, beta):
@@ -116,6 +117,46 @@ def hat_weights(x, axis) -> list:
             + [ca.fmax(0, rise[-1])])
 
 
+def smooth_weights(x, axis) -> list:
+    """Weights of C1 cubic Hermite interpolation at ``x`` on the increasing
+    ``axis`` (numbers or symbols): the design NLP's form of a table.
+
+    On the cell [x_k, x_k+1] the value is the cubic through f_k and f_k+1
+    with the slopes m_k = (f_k+1 − f_k−1)/(x_k+1 − x_k−1) at the nodes
+    (one-sided at the ends), so the interpolant passes through every table
+    value, is continuously differentiable across the nodes (linear
+    interpolation's kinks put a jump in the dynamics' derivative inside a
+    collocation interval, and its error there falls only as h) and, being
+    linear in the values, is a weight per point: the weights sum to 1, and
+    data linear in x come out exact. ``x`` is clipped to the axis (the end
+    values held beyond it)."""
+    n = len(axis)
+    if n == 1:
+        return [1.0]
+    xc = ca.fmin(ca.fmax(x, axis[0]), axis[-1])
+
+    def slope_weights(k) -> dict:
+        """m_k as weights of the values: {point: coefficient}."""
+        a, b = max(k - 1, 0), min(k + 1, n - 1)
+        return {b: 1.0 / (axis[b] - axis[a]), a: -1.0 / (axis[b] - axis[a])}
+
+    weights: list = [0] * n
+    for k in range(n - 1):
+        h = axis[k + 1] - axis[k]
+        s = (xc - axis[k]) / h
+        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+        inside = (xc >= axis[k]) * (xc < axis[k + 1]) if k < n - 2 else (xc >= axis[k])
+        cell = {k: h00, k + 1: h01}
+        for j, c in slope_weights(k).items():
+            cell[j] = cell.get(j, 0) + h10 * h * c
+        for j, c in slope_weights(k + 1).items():
+            cell[j] = cell.get(j, 0) + h11 * h * c
+        for j, w in cell.items():
+            weights[j] = weights[j] + inside * w
+    return weights
+
+
 def bilinear(wa: list, wb: list, rows) -> Any:
     """``Σ_i Σ_k wa_i wb_k rows[i][k]``: a table's value from the weights
     of its two axes (:func:`hat_weights`)."""
@@ -138,8 +179,9 @@ def coefficients(c: BodyCoefficients, alpha, beta, rates, speed) -> list:
            Cn0 + c.Cn_beta * beta]
     if c.table is not None:
         alpha_axis, beta_axis, values = c.table
-        wa = hat_weights(alpha / DEG, alpha_axis)
-        wb = hat_weights(beta / DEG, beta_axis)
+        weights = smooth_weights if c.smooth else hat_weights
+        wa = weights(alpha / DEG, alpha_axis)
+        wb = weights(beta / DEG, beta_axis)
         for i, rows in enumerate(values):
             if rows is not None:
                 out[i] = out[i] + bilinear(wa, wb, rows)
@@ -206,12 +248,15 @@ class ProximityIncrements:
         level per axis, or None when the table leaves it out.
     factor : scalar
         Uncertainty factor on every increment.
+    smooth : bool
+        Interpolate by :func:`smooth_weights` (the design NLP's form).
     """
 
     axes: list
     breakpoints: list
     values: list
     factor: Any = 1.0
+    smooth: bool = False
 
 
 def proximity_coordinates(core, strapon, core_diameter, strapon_diameter, height) -> dict:
@@ -254,7 +299,8 @@ def increments(table: ProximityIncrements, coordinates: dict) -> list:
     """ΔC_A..ΔC_n at a strap-on's coordinates (:func:`proximity_coordinates`):
     multilinear over the table's axes, the end values held beyond them
     (0 for a coefficient the table leaves out)."""
-    weights = [hat_weights(coordinates[a], bp) for a, bp in zip(table.axes, table.breakpoints, strict=True)]
+    form = smooth_weights if table.smooth else hat_weights
+    weights = [form(coordinates[a], bp) for a, bp in zip(table.axes, table.breakpoints, strict=True)]
     return [0 if v is None else table.factor * multilinear(weights, v) for v in table.values]
 
 

@@ -202,6 +202,10 @@ class SeparationModel:
     Parameters
     ----------
     problem : designer.problem.Problem
+    smooth_tables : bool
+        Interpolate the aerodynamic tables by C1 cubic Hermite weights
+        (:func:`designer.model.aerodynamics.smooth_weights`), the design
+        NLP's form; False (the simulator's and every study's): linearly.
 
     Attributes
     ----------
@@ -229,8 +233,9 @@ class SeparationModel:
         load it would take, which acts from its release).
     """
 
-    def __init__(self, problem):
+    def __init__(self, problem, smooth_tables: bool = False):
         self.problem = problem
+        self.smooth_tables = bool(smooth_tables)  # the design NLP's C1 form of the aerodynamic tables
         s = problem.strapons
         m = problem.mechanism
         self.n = s.count
@@ -441,7 +446,7 @@ class SeparationModel:
             par("reference_area"), par("reference_length"), self.vec(f"{base}.moment_reference_point"),
             [par(f"{name}0") for name in COEFFICIENTS],
             par("CN_alpha"), par("CY_beta"), par("Cm_alpha"), par("Cn_beta"), par("Cmq"), par("Cnr"),
-            table, par("force_factor"), par("moment_factor"))
+            table, par("force_factor"), par("moment_factor"), self.smooth_tables)
 
     def aero_load(self, body: Body, key: str):
         """Force [N] and moment about the centre of mass [N m], body axes,
@@ -494,7 +499,7 @@ class SeparationModel:
         return aerodynamics.ProximityIncrements(
             list(t.axes), [[self.par(f"{base}.{a}.{i}") for i in range(n)] for a, n in zip(t.axes, shape)],
             [nested(name) if getattr(t, name) is not None else None for name in COEFFICIENTS],
-            self.par(f"{base}.factor"))
+            self.par(f"{base}.factor"), self.smooth_tables)
 
     def proximity_coordinates(self, bodies, j: int) -> dict:
         """Strap-on j's coordinates relative to the core (gap [m], axial [m],

@@ -148,19 +148,32 @@ def structure_key(problem) -> tuple:
 _CACHE: dict[tuple, CompiledModel] = {}
 
 
-def compiled_model(problem) -> CompiledModel:
+def has_tables(problem) -> bool:
+    """Whether ``problem`` has aerodynamic tables (coefficients over the
+    incidence, or proximity increments): the only part of the model whose
+    smooth form (:class:`SeparationModel`'s ``smooth_tables``) differs."""
+    aero = problem.aerodynamics
+    if aero is None:
+        return False
+    return aero.proximity is not None or any(b.table is not None for _, b in aero.bodies())
+
+
+def compiled_model(problem, smooth_tables: bool = False) -> CompiledModel:
     """The compiled model for ``problem``'s structure: built once per
     process, and its functions (the model's, the criteria's, the
     excursion's) serialized in the disk cache under
     :func:`structure_key`, so that a new process loads them instead of
-    building the graphs (:func:`designer.native.compile.serialized_functions`)."""
+    building the graphs (:func:`designer.native.compile.serialized_functions`).
+    ``smooth_tables``: the design NLP's model, its aerodynamic tables C1
+    (the same model when the problem has none)."""
 
-    key = structure_key(problem)
+    smooth = bool(smooth_tables) and has_tables(problem)
+    key = structure_key(problem) + ((("smooth_tables", True),) if smooth else ())
     if key not in _CACHE:
         built = []
 
         def build() -> dict:
-            model = SeparationModel(problem)
+            model = SeparationModel(problem, smooth_tables=smooth)
             built.append(model)
             functions = dict(model.functions)
             for name in problem.clearance.criteria:
@@ -172,7 +185,7 @@ def compiled_model(problem) -> CompiledModel:
         # serialized in the disk cache: a new process loads the graphs
         functions, _ = serialized_functions("model", key, build,
                                             what=f"the model of {problem.strapons.count} strap-ons")
-        model = built[0] if built else _LoadedModel(problem, functions)
+        model = built[0] if built else _LoadedModel(problem, functions, smooth)
         _CACHE[key] = CompiledModel(model, dict(functions), key)
     cm = _CACHE[key]
     if cm.model.problem is not problem:
@@ -185,9 +198,9 @@ class _LoadedModel(SeparationModel):
     """The model with its functions loaded from the cache instead of built
     (its symbols and numeric layout are set up as always)."""
 
-    def __init__(self, problem, functions: dict):
+    def __init__(self, problem, functions: dict, smooth_tables: bool = False):
         self._loaded = functions
-        super().__init__(problem)
+        super().__init__(problem, smooth_tables=smooth_tables)
 
     def _build(self) -> dict:
         own = ("rhs", "effective", "deflection", "spring_force", "outputs", "disturbance", "poses",

@@ -387,6 +387,63 @@ def test_table_interpolation_is_bilinear_and_holds_its_end_values():
     assert float(one(-100.0)) == 7.0 and float(one(100.0)) == 7.0
 
 
+def test_the_nlps_smooth_form_interpolates_and_is_c1():
+    """The design NLP's form of a table (smooth_weights, cubic Hermite
+    with central-difference slopes): the table's values at its nodes
+    (1e-15), a derivative continuous across every node (one-sided
+    differences 1e-7 either side agree to 1e-6 of the table's slopes,
+    where the linear form's jump by up to 0.1 per degree), weights that
+    sum to 1 and reproduce data linear in x exactly, the end values held."""
+    import casadi as ca
+
+    from designer.model.aerodynamics import hat_weights, smooth_weights
+
+    axis = [-10.0, -5.0, 0.0, 3.0, 12.0]
+    f = np.array([0.2, -0.1, 0.4, 0.9, 0.3])
+    x = ca.SX.sym("x")
+    smooth = ca.Function("s", [x], [sum(w * v for w, v in zip(smooth_weights(x, axis), f))])
+    linear = ca.Function("l", [x], [sum(w * v for w, v in zip(hat_weights(x, axis), f))])
+    slope = ca.Function("d", [x], [ca.jacobian(smooth(x), x)])
+    kink = ca.Function("k", [x], [ca.jacobian(linear(x), x)])
+    for node, value in zip(axis, f):
+        assert abs(float(smooth(node)) - value) <= 1e-15
+    for node in axis[1:-1]:
+        assert abs(float(slope(node - 1e-7)) - float(slope(node + 1e-7))) <= 1e-6
+        assert abs(float(kink(node - 1e-7)) - float(kink(node + 1e-7))) > 0.01  # the linear form's kink
+    weights = ca.Function("w", [x], [ca.vertcat(*smooth_weights(x, axis))])
+    for xv in (-12.0, -7.3, 1.0, 11.9, 15.0):
+        w = np.array(weights(xv)).ravel()
+        assert w.sum() == pytest.approx(1.0, abs=1e-15)
+        assert w @ np.array(axis) == pytest.approx(min(max(xv, -10.0), 12.0), abs=1e-13)
+
+
+def test_only_the_nlp_takes_the_smooth_form():
+    """The simulator's model interpolates linearly; the design NLP's
+    (compiled_model(..., smooth_tables=True)) by the C1 form: at a node of
+    the table their loads agree (1e-12), between nodes they differ (the
+    table is not linear there); a problem without tables gets the
+    simulator's model itself."""
+    from designer.simulation.trajectory import compiled_model
+
+    problem = _loaded_problem({"q": 20.0e3, "speed": 600.0, "alpha_deg": 0.0,
+                               "strapons": ALL_COEFFICIENTS})
+    plain, nlp = compiled_model(problem), compiled_model(problem, smooth_tables=True)
+    assert not plain.model.smooth_tables and nlp.model.smooth_tables and plain.key != nlp.key
+    without = variant("config-a-example1-case1", {})
+    assert compiled_model(without, smooth_tables=True) is compiled_model(without)
+    x = plain.model.initial_state()
+    mode = np.zeros(plain.model.modes.size)
+    mode[[plain.model.modes.released(1), plain.model.modes.released(2)]] = 1.0
+
+    def loads(cm, alpha, beta):  # strap-on 1's force and moment at t = 0 (its incidence: the vehicle's)
+        p = plain.model.parameter_vector({"aerodynamics.alpha_deg": alpha, "aerodynamics.beta_deg": beta})
+        return np.array(cm.functions["aerodynamics"](x, 0.0, p, mode))[1, 3:9]
+
+    at_node, between = loads(plain, 3.0, 1.0), loads(plain, 1.5, 3.5)  # table nodes: alpha 3, beta 1
+    assert np.abs(loads(nlp, 3.0, 1.0) - at_node).max() <= 1e-12 * np.abs(at_node).max()
+    assert np.abs(loads(nlp, 1.5, 3.5) - between).max() > 1e-4 * np.abs(between).max()
+
+
 def test_batch_evaluator_agrees_with_the_simulator():
     """The batch evaluator (envelopes, Monte Carlo) steps the same model:
     over q and the vehicle's angle of attack its zone minima are the
