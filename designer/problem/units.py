@@ -26,7 +26,8 @@ FIELD_UNITS: dict[str, str] = {
     # [mechanism]
     "delta_velocity": "m/s", "delta_rate": "rad/s", "delta_position": "m",
     "core_point": "m", "strapon_point": "m", "compression": "m", "stiffness": "N/m",
-    "deflection": "m", "force": "N", "burn": "s",
+    "deflection": "m", "force": "N", "burn": "s", "ignition_delay": "s",
+    "factor": "",  # a thrust-time curve's factor, the proximity increments' uncertainty factor
     # [core.control]
     "kp": "N m/rad", "kd": "N m s/rad", "ki": "N m/(rad s)", "bandwidth_rad_s": "rad/s",
     "damping_ratio": "", "max_moment": "N m", "actuator_time_constant": "s",
@@ -37,6 +38,7 @@ FIELD_UNITS: dict[str, str] = {
     "CN_alpha": "1/rad", "CY_beta": "1/rad", "Cm_alpha": "1/rad", "Cn_beta": "1/rad",
     "Cmq": "", "Cnr": "", "CA": "", "CY": "", "CN": "", "Cl": "", "Cm": "", "Cn": "",
     "gap": "m", "axial": "m", "theta2": "deg", "theta3": "deg",
+    "force_factor": "", "moment_factor": "",
 }
 """Unit of each numeric field, by the field's name ("" for a factor).
 Fields whose names end in ``_deg`` are in degrees; a coefficient i of
