@@ -11,7 +11,16 @@ certified optimum.
 
 from __future__ import annotations
 
+import logging
+import threading
+
 import numpy as np
+
+_ONE_AT_A_TIME = threading.Lock()
+"""Held by a start while it is solved in a Dask worker process: a worker
+started with several threads solves its starts one after another (a solve
+shares its process's caches of compiled models and functions, and is not
+made or tested to run beside another)."""
 
 
 def latin_hypercube_starts(spec, n: int, seed: int) -> list[dict]:
@@ -59,20 +68,32 @@ def run_starts(function, problem, starts: list[dict], workers: int = 1,
 
 
 def _on_dask(function, problem, starts: list[dict], workers: int, scheduler: str | None) -> list:
-    """Each start one Dask task on the studies' engine
-    (:func:`designer.studies.engine.dask_client`: a local cluster of
-    single-threaded workers, or the running one), solved one at a time in
-    its worker process (a solve shares its process's caches of compiled
-    models and functions, and is not made to run beside another); the
-    results gathered in the starts' order."""
-    from designer.studies.engine import Engine, dask_client, one_at_a_time
+    """Each start one Dask task, the results gathered in the starts' order.
+    (The studies' engine, :mod:`designer.studies.engine`, is a layer above
+    this one: its cluster is set up alike, single-threaded workers.)"""
+    from distributed import Client, LocalCluster  # Dask: only when asked for
 
-    engine = Engine.choose(None if scheduler is not None else workers, scheduler)
-    with dask_client(engine) as client:
-        # one copy of the problem per worker (in a list: one future for it)
-        shared = client.scatter([problem], broadcast=True)[0]
-        futures = [client.submit(one_at_a_time, function, shared, start, pure=False) for start in starts]
-        return client.gather(futures)
+    cluster = None
+    try:
+        if scheduler is None:
+            # ":0", a free port for the dashboard: 8787 may be another cluster's
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR)
+        with Client(cluster if cluster is not None else scheduler) as client:
+            # one copy of the problem per worker (in a list: one future for it)
+            shared = client.scatter([problem], broadcast=True)[0]
+            futures = [client.submit(_solve_alone, function, shared, start, pure=False)
+                       for start in starts]
+            return client.gather(futures)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _solve_alone(function, problem, start: dict):
+    """``function(problem, start)``, one start at a time in this process (:data:`_ONE_AT_A_TIME`)."""
+    with _ONE_AT_A_TIME:
+        return function(problem, start)
 
 
 def best_start(outcomes: list[dict]) -> int | None:

@@ -64,7 +64,9 @@ def shape(folder: Path, doc: dict) -> dict:
         The ``verdict``, the ``settings`` line and the tables as text.
     """
     del folder
-    levels = doc.get("levels") if isinstance(doc.get("levels"), list) else []
+    levels = doc.get("levels")
+    if not isinstance(levels, list):
+        levels = []
     return {"verdict": _verdict(doc), "settings": settings(doc), "estimate": _estimate(doc),
             "design_point": _design_point(doc),
             "levels": records(levels, {"threshold": ".4g", "probability": ".4g", "cov": ".3f",

@@ -142,6 +142,8 @@ def names_the_key(err: ProblemError, path: tuple, new: str | None) -> bool:
         return True
     if err.path.startswith(want + "["):  # an entry of the mutated list (a short tuple)
         return True
+    if new is None and len(path) == 1 and f"[{path[0]}]" in err.message:
+        return True  # a whole section removed, named by the key that needs it ([dispersions])
     if isinstance(path[-1], int) and err.path == format_path(path[:-1]) \
             and f"[{path[-1]}]" in err.message:  # the list, naming the entry
         return True
