@@ -65,6 +65,13 @@ BUNDLED: list[tuple[str, list[str]]] = [
     ("six-strapons-fig4", _run("simulate", "six-strapons-fig4", out="six-strapons-fig4", extra=("--animate",))),
     # in the atmosphere (docs/aerodynamics.md; illustrative slender-body coefficients)
     ("config-a-atmosphere", _run("simulate", "config-a-atmosphere", out="config-a-atmosphere")),
+    ("config-a-atmosphere-envelope", _run("envelope", "config-a-atmosphere-envelope",
+                                          out="config-a-atmosphere-envelope", extra=("--no-progress",))),
+    ("config-a-atmosphere-design", _run("solve", "config-a-atmosphere-design", out="config-a-atmosphere-design",
+                                        extra=("--no-progress",))),
+    ("config-a-atmosphere-montecarlo", _run("montecarlo", "config-a-atmosphere-montecarlo",
+                                            out="config-a-atmosphere-montecarlo",
+                                            extra=("--no-progress", "--sobol", "512"))),
     *[(name, _run("envelope", name, out=name, extra=("--no-progress",)))
       for name in ("config-a-example2", "config-a-springs-envelope")],
     ("comparison-example1", _run("compare", "config-a-example1-case1", "config-a-example1-case2",

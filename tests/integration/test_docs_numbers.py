@@ -173,3 +173,42 @@ def test_readme_spring_control_energy():
     d = _json("config-a-spring-control/design.json")
     assert d["optimality"]["certified"]
     assert f"under a slow loop: {d['objective']['value']:.1f} J, the" in _doc("README.md")
+
+
+def _flat(text: str) -> str:
+    """A document's text with its line breaks as spaces (the README wraps its lists)."""
+    return " ".join(text.split())
+
+
+def test_readme_atmosphere_numbers():
+    """The atmospheric section: the robust design's impulse (N s, whole
+    units), its certificate, the dispersed probability with its interval
+    (4 decimals), the samples, and the Sobol total indices of contact (2
+    decimals) of the bundled runs."""
+    readme = _flat(_doc("README.md"))
+    design = _json("config-a-atmosphere-design/design.json")
+    assert design["status"] == "optimal" and design["verified"] and design["optimality"]["certified"]
+    assert f"needs **{design['objective']['value']:,.0f} N s**" in readme
+    mc = _json("config-a-atmosphere-montecarlo/montecarlo.json")
+    lo, hi = mc["ci95"]
+    assert f"P(collision) = {mc['p_collision']:.4f}, 95 % interval [{lo:.4f}, {hi:.4f}], in " \
+           f"{mc['samples']:,} samples ({mc['inconclusive']} more inconclusive" in readme
+    st = {k: v["ST"] for k, v in mc["sensitivity"]["contact"].items()}
+    assert f"give the tail-off {st['strapons.thrust.magnitude']:.2f}" in readme
+    for name, key in (("α", "aerodynamics.alpha_deg"), ("β", "aerodynamics.beta_deg"),
+                      ("the strap-ons' coefficients", "aerodynamics.strapons.force_factor"),
+                      ("q", "aerodynamics.q"), ("the core's", "aerodynamics.core.force_factor")):
+        assert f"{name} {st[key]:.2f}" in readme, name
+
+
+def test_readme_atmosphere_window():
+    """The q-alpha window: the common safe fraction (%, 1 decimal), the
+    verified box's q range (kPa, 2 decimals, from 0) and its worst
+    re-simulated clearance (m, 4 decimals)."""
+    readme = _flat(_doc("README.md"))
+    env = _json("config-a-atmosphere-envelope/envelope.json")
+    spec = env["specification"]
+    assert spec["verified"] and spec["box"]["lower"][0] == 0.0
+    assert f"Safe in both: {100 * env['common_safe_fraction']:.1f} % of the grid" in readme
+    assert f"q from 0 to {spec['box']['upper'][0] / 1e3:.2f} kPa" in readme
+    assert f"worst clearance {spec['verification']['box']['worst_clearance']:.4f} m" in readme
