@@ -16,7 +16,8 @@ import designer
 PACKAGE = Path(designer.__file__).parent
 
 LAYERS = ["errors", "version", "problem", "model", "results", "plots", "native", "criteria",
-          "simulation", "batch", "design", "studies", "reports", "__init__", "cli", "examples", "illustrative_aerodynamics", "__main__"]
+          "simulation", "batch", "design", "studies", "reports", "__init__", "cli", "examples",
+          "illustrative_aerodynamics", "__main__"]
 """Lowest first (docs/architecture.md): a module may import its own layer
 and those before it."""
 
