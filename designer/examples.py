@@ -72,6 +72,9 @@ BUNDLED: list[tuple[str, list[str]]] = [
     ("config-a-atmosphere-montecarlo", _run("montecarlo", "config-a-atmosphere-montecarlo",
                                             out="config-a-atmosphere-montecarlo",
                                             extra=("--no-progress", "--sobol", "512"))),
+    ("comparison-atmosphere", _run("compare", "config-a-example1-case1", "config-a-atmosphere",
+                                   "results/config-a-thruster-design/design.toml",
+                                   "results/config-a-atmosphere-design/design.toml", out="comparison-atmosphere")),
     *[(name, _run("envelope", name, out=name, extra=("--no-progress",)))
       for name in ("config-a-example2", "config-a-springs-envelope")],
     ("comparison-example1", _run("compare", "config-a-example1-case1", "config-a-example1-case2",
