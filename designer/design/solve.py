@@ -162,7 +162,7 @@ def design_toml(problem, variables: dict) -> str:
     except OSError:
         doc = tomlkit.document()
         doc.update(editable_data(problem))
-    data = editable_data(problem)
+    data = editable_data(problem) if problem.csv_tables else {}
     for path, file in problem.csv_tables.items():
         # the design file lives elsewhere: its tables are written out, not named
         node, value = doc, data

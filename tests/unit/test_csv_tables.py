@@ -125,10 +125,9 @@ def test_bad_files_name_the_key_the_file_and_the_line(tmp_path, csv_text, words)
 
 def test_a_csv_where_no_table_stands_exits_2(tmp_path):
     doc = tomlkit.parse((PROBLEMS / "config-a-example1-case1.toml").read_text())
-    doc["mechanism"]["thrusters"][1]["burn"] = {"csv": "burn.csv"}  # not a table
-    doc["core"]["inertia_table"] = {"csv": "x.csv"}
+    doc["mechanism"]["thrusters"][1]["burn"] = {"csv": "burn.csv"}  # not a table that may be a CSV
     path = tmp_path / "p.toml"
     path.write_text(tomlkit.dumps(doc))
     run = subprocess.run([sys.executable, "-m", "designer", "check", str(path)], capture_output=True, text=True)
     assert run.returncode == 2 and "Traceback" not in run.stderr
-    assert "mechanism.thrusters[1].burn.csv" in run.stderr or "core.inertia_table.csv" in run.stderr
+    assert "mechanism.thrusters[1].burn.csv" in run.stderr
