@@ -16,6 +16,7 @@ the optimiser uses its smooth version (later issue).
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from designer.model.geometry import radial_plane  # noqa: F401  (re-exported: criteria use it from here)
 
@@ -66,7 +67,10 @@ def boundary(model, p, theta3):
     f = ca.Function("zone_boundary", [th, model.p], [zone_profile(
         th, model.par("core.diameter"), model.par("strapons.diameter"),
         model.par("strapons.forward_length"), model.par("strapons.aft_length"))])
-    return [float(f(v, p)) for v in theta3]
+    # one call over all tilts (map broadcasts p): the same operations as a
+    # call per tilt, without converting the long parameter vector each time
+    values = np.asarray(theta3, dtype=float).reshape(1, -1)
+    return [float(v) for v in np.asarray(f.map(values.shape[1])(values, p)).ravel()]
 
 
 def location(aux: dict, j: int, model=None) -> str:

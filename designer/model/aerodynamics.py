@@ -26,6 +26,7 @@ by the same definitions, the core's body frame coinciding with C at t = 0.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -85,7 +86,7 @@ class BodyCoefficients:
     table: tuple | None = None
     force_factor: Any = 1.0
     moment_factor: Any = 1.0
-    smooth: bool = False  # the table by smooth_weights (the design NLP's form), not hat_weights
+    smooth: bool = False  # the table by smooth_weights (the design NLP's form), not linear_lookup
 
 
 def free_stream_direction(alpha, beta):
@@ -102,19 +103,68 @@ def incidence(u):
     return alpha, beta, ca.norm_2(u)
 
 
-def hat_weights(x, axis) -> list:
-    """Weights of linear interpolation at ``x`` on the increasing ``axis``
-    (numbers or symbols): each point's hat function, ``x`` clipped to the
-    axis (the end values held beyond it). They sum to 1; one point has
-    weight 1."""
-    n = len(axis)
-    if n == 1:
-        return [1.0]
-    xc = ca.fmin(ca.fmax(x, axis[0]), axis[-1])
-    rise = [(xc - axis[i - 1]) / (axis[i] - axis[i - 1]) for i in range(1, n)]   # points 1..n-1
-    fall = [(axis[i + 1] - xc) / (axis[i + 1] - axis[i]) for i in range(n - 1)]  # points 0..n-2
-    return ([ca.fmax(0, fall[0])] + [ca.fmax(0, ca.fmin(rise[i - 1], fall[i])) for i in range(1, n - 1)]
-            + [ca.fmax(0, rise[-1])])
+@functools.lru_cache(maxsize=None)
+def _linear_interpolant(shape: tuple[int, ...]) -> ca.Function:
+    """CasADi's parametric linear interpolant ``(x, grid, values) -> f`` on
+    a grid of ``shape`` points per axis (the first axis varying fastest in
+    ``values``)."""
+    return ca.interpolant("table_" + "x".join(map(str, shape)), "linear", list(shape), 1)
+
+
+def _flat(values) -> list:
+    """Nested lists flattened, the last level varying fastest."""
+    if not isinstance(values, (list, tuple)):
+        return [values]
+    return [v for item in values for v in _flat(item)]
+
+
+def linear_lookup(coordinates: list, axes: list, values) -> Any:
+    """A gridded table's multilinear interpolation at ``coordinates``, the
+    form the simulator and the batch evaluator use.
+
+    Parameters
+    ----------
+    coordinates : list of scalars (numbers or symbols)
+        One per axis, in the table's units.
+    axes : list of lists
+        Each axis' increasing breakpoints (numbers or symbols).
+    values : nested lists
+        One level per axis, the first axis outermost.
+
+    Returns
+    -------
+    scalar
+        The value: each coordinate clipped to its axis (the end values held
+        beyond it), then interpolated linearly between the nodes, the tensor
+        product over the axes. An axis of one point holds its value.
+
+    Notes
+    -----
+    The lookup is one call of CasADi's parametric ``linear`` interpolant: a
+    search for the cell and its 2^d corners, instead of a weight for every
+    node. In generated code the call is a few lines whatever the table's
+    size, and the breakpoints and values are passed by pointer when they
+    lie in order in the parameter vector, which the problem's layout gives
+    (a table's rows in order). The result is the same interpolation as a
+    sum of hat weights, to rounding.
+    """
+    keep = [i for i, axis in enumerate(axes) if len(axis) > 1]
+
+    def squeeze(v, level):
+        if level == len(axes):
+            return v
+        if len(axes[level]) == 1:
+            return squeeze(v[0], level + 1)
+        return [squeeze(item, level + 1) for item in v]
+
+    reduced = squeeze(values, 0)
+    if not keep:
+        return reduced
+    order = keep[::-1]  # CasADi's first grid axis varies fastest; the table's last does
+    x = ca.vertcat(*[ca.fmin(ca.fmax(coordinates[i], axes[i][0]), axes[i][-1]) for i in order])
+    grid = ca.vertcat(*[node for i in order for node in axes[i]])
+    f = _linear_interpolant(tuple(len(axes[i]) for i in order))
+    return f(x, grid, ca.vertcat(*_flat(reduced)))
 
 
 def smooth_weights(x, axis) -> list:
@@ -159,7 +209,7 @@ def smooth_weights(x, axis) -> list:
 
 def bilinear(wa: list, wb: list, rows) -> Any:
     """``Σ_i Σ_k wa_i wb_k rows[i][k]``: a table's value from the weights
-    of its two axes (:func:`hat_weights`)."""
+    of its two axes (:func:`smooth_weights`)."""
     out = 0
     for i, row in enumerate(rows):
         inner = 0
@@ -179,12 +229,13 @@ def coefficients(c: BodyCoefficients, alpha, beta, rates, speed) -> list:
            Cn0 + c.Cn_beta * beta]
     if c.table is not None:
         alpha_axis, beta_axis, values = c.table
-        weights = smooth_weights if c.smooth else hat_weights
-        wa = weights(alpha / DEG, alpha_axis)
-        wb = weights(beta / DEG, beta_axis)
+        if c.smooth:
+            wa = smooth_weights(alpha / DEG, alpha_axis)
+            wb = smooth_weights(beta / DEG, beta_axis)
         for i, rows in enumerate(values):
             if rows is not None:
-                out[i] = out[i] + bilinear(wa, wb, rows)
+                out[i] = out[i] + (bilinear(wa, wb, rows) if c.smooth else
+                                   linear_lookup([alpha / DEG, beta / DEG], [alpha_axis, beta_axis], rows))
     scale = c.length / (2 * ca.fmax(speed, MIN_SPEED))
     out[4] = out[4] + c.Cmq * rates[1] * scale
     out[5] = out[5] + c.Cnr * rates[2] * scale
@@ -286,7 +337,7 @@ def proximity_coordinates(core, strapon, core_diameter, strapon_diameter, height
 
 def multilinear(weights: list, values) -> Any:
     """``Σ w1_i w2_k … values[i][k]…``: a table's value from its axes'
-    weights (:func:`hat_weights`, one list per nesting level)."""
+    weights (:func:`smooth_weights`, one list per nesting level)."""
     if not weights:
         return values
     out = 0
@@ -299,8 +350,11 @@ def increments(table: ProximityIncrements, coordinates: dict) -> list:
     """ΔC_A..ΔC_n at a strap-on's coordinates (:func:`proximity_coordinates`):
     multilinear over the table's axes, the end values held beyond them
     (0 for a coefficient the table leaves out)."""
-    form = smooth_weights if table.smooth else hat_weights
-    weights = [form(coordinates[a], bp) for a, bp in zip(table.axes, table.breakpoints, strict=True)]
+    x = [coordinates[a] for a in table.axes]
+    if not table.smooth:
+        return [0 if v is None else table.factor * linear_lookup(x, table.breakpoints, v)
+                for v in table.values]
+    weights = [smooth_weights(c, bp) for c, bp in zip(x, table.breakpoints, strict=True)]
     return [0 if v is None else table.factor * multilinear(weights, v) for v in table.values]
 
 

@@ -367,24 +367,32 @@ def test_command_line_exits_2_with_the_key_path(tmp_path):
 
 
 def test_table_interpolation_is_bilinear_and_holds_its_end_values():
-    """The table's weights (designer.model.aerodynamics.hat_weights) give
+    """The simulator's table lookup (designer.model.aerodynamics.linear_lookup,
+    CasADi's linear interpolant on symbolic breakpoints and values) gives
     scipy's bilinear interpolation inside the axes, the nodes' values at
-    the nodes, and the nearest edge's value beyond the axes."""
+    the nodes, and the nearest edge's value beyond the axes (1e-14: both
+    are the same two-point formula per axis, rounding apart)."""
     import casadi as ca
 
-    from designer.model.aerodynamics import bilinear, hat_weights
+    from designer.model.aerodynamics import linear_lookup
 
     alpha, beta = [-8.0, 0.0, 3.0, 12.0], [-5.0, 1.0, 6.0]
     rows = np.arange(12.0).reshape(4, 3) ** 1.5
     a, b = ca.SX.sym("a"), ca.SX.sym("b")
-    f = ca.Function("f", [a, b], [bilinear(hat_weights(a, alpha), hat_weights(b, beta), rows.tolist())])
+    ga, gb, v = ca.SX.sym("ga", 4), ca.SX.sym("gb", 3), ca.SX.sym("v", 4, 3)
+    table = [[v[i, k] for k in range(3)] for i in range(4)]
+    lookup = ca.Function("f", [a, b, ga, gb, v], [linear_lookup([a, b], [ca.vertsplit(ga), ca.vertsplit(gb)],
+                                                               table)])
+    f = lambda x, y: lookup(x, y, alpha, beta, rows)  # noqa: E731
     scipy_f = RegularGridInterpolator((alpha, beta), rows)
     for x, y in ((-8.0, -5.0), (0.0, 1.0), (2.0, -1.0), (11.9, 5.5), (3.0, 6.0), (7.5, 3.5)):
         assert float(f(x, y)) == pytest.approx(float(scipy_f([x, y])[0]), rel=1e-14, abs=1e-14)
     for x, y, inside in ((-20.0, 0.0, (-8.0, 0.0)), (30.0, 9.0, (12.0, 6.0)), (5.0, -40.0, (5.0, -5.0))):
         assert float(f(x, y)) == pytest.approx(float(scipy_f(list(inside))[0]), rel=1e-14)
-    one = ca.Function("g", [a], [bilinear(hat_weights(a, [2.0]), [1.0], [[7.0]])])
-    assert float(one(-100.0)) == 7.0 and float(one(100.0)) == 7.0
+    one = ca.Function("g", [a, b], [linear_lookup([a, b], [[2.0], [1.0]], [[7.0]])])
+    assert float(one(-100.0, 3.0)) == 7.0 and float(one(100.0, -3.0)) == 7.0
+    column = ca.Function("c", [b], [linear_lookup([0.0, b], [[2.0], beta], [rows[0].tolist()])])
+    assert float(column(3.5)) == pytest.approx(float(np.interp(3.5, beta, rows[0])), rel=1e-14)
 
 
 def test_the_nlps_smooth_form_interpolates_and_is_c1():
@@ -396,13 +404,13 @@ def test_the_nlps_smooth_form_interpolates_and_is_c1():
     sum to 1 and reproduce data linear in x exactly, the end values held."""
     import casadi as ca
 
-    from designer.model.aerodynamics import hat_weights, smooth_weights
+    from designer.model.aerodynamics import linear_lookup, smooth_weights
 
     axis = [-10.0, -5.0, 0.0, 3.0, 12.0]
     f = np.array([0.2, -0.1, 0.4, 0.9, 0.3])
     x = ca.SX.sym("x")
     smooth = ca.Function("s", [x], [sum(w * v for w, v in zip(smooth_weights(x, axis), f))])
-    linear = ca.Function("l", [x], [sum(w * v for w, v in zip(hat_weights(x, axis), f))])
+    linear = ca.Function("l", [x], [linear_lookup([x], [axis], f.tolist())])
     slope = ca.Function("d", [x], [ca.jacobian(smooth(x), x)])
     kink = ca.Function("k", [x], [ca.jacobian(linear(x), x)])
     for node, value in zip(axis, f):

@@ -17,7 +17,7 @@ import pytest
 
 import designer
 from designer.errors import ProblemError
-from designer.model.aerodynamics import hat_weights, multilinear
+from designer.model.aerodynamics import linear_lookup, multilinear, smooth_weights
 from designer.simulation import aerodynamic_loads
 from tests.conftest import problem_dict, to_toml, variant
 from tests.physics.test_aerodynamics import L, S, _loaded_problem, _zero_body
@@ -143,9 +143,12 @@ def test_the_uncertainty_factor_scales_every_increment():
         assert np.abs(scaled[j, 3:9] - 0.6 * nominal[j, 3:9]).max() <= 1e-12 * np.abs(nominal[j, 3:9]).max()
 
 
-def test_multilinear_weights_match_scipy_and_hold_end_values():
-    """Three axes: the tensor-product hat weights give scipy's
-    RegularGridInterpolator inside and the clipped value outside."""
+def test_multilinear_lookup_matches_scipy_and_holds_end_values():
+    """Three axes: the simulator's lookup (linear_lookup) gives scipy's
+    RegularGridInterpolator inside and the clipped value outside (1e-13:
+    the same formula, rounding apart), and the NLP's smooth form
+    (tensor-product smooth_weights through multilinear) the table's values
+    at its nodes."""
     from scipy.interpolate import RegularGridInterpolator
 
     axes = [[0.0, 0.4, 1.0], [-5.0, 5.0], [-10.0, 0.0, 3.0, 20.0]]
@@ -153,10 +156,12 @@ def test_multilinear_weights_match_scipy_and_hold_end_values():
     values = rng.normal(size=(3, 2, 4))
     f = RegularGridInterpolator(axes, values)
     for point in ([0.1, 2.0, 1.0], [0.9, -4.0, 15.0], [0.4, 5.0, 0.0], [2.0, -9.0, -30.0]):
-        w = [[float(v) for v in hat_weights(c, a)] for c, a in zip(point, axes)]
-        got = float(multilinear(w, values.tolist()))
+        got = float(linear_lookup(point, axes, values.tolist()))
         clipped = [min(max(c, a[0]), a[-1]) for c, a in zip(point, axes)]
         assert got == pytest.approx(float(f(clipped)[0]), rel=1e-13, abs=1e-15)
+    node = (2, 0, 1)
+    w = [[float(v) for v in smooth_weights(a[i], a)] for i, a in zip(node, axes)]
+    assert float(multilinear(w, values.tolist())) == pytest.approx(values[node], rel=1e-14)
 
 
 def test_outside_refuse_exits_2_with_the_axis_key_path():
