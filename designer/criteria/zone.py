@@ -63,14 +63,14 @@ def build(model) -> ca.Function:
 
 def boundary(model, p, theta3):
     """The zone boundary r(θ3) [m] at tilts ``theta3`` [rad] (paper Fig. 2)."""
-    th = ca.SX.sym("theta3")
-    f = ca.Function("zone_boundary", [th, model.p], [zone_profile(
-        th, model.par("core.diameter"), model.par("strapons.diameter"),
-        model.par("strapons.forward_length"), model.par("strapons.aft_length"))])
-    # one call over all tilts (map broadcasts p): the same operations as a
-    # call per tilt, without converting the long parameter vector each time
+    keys = ("core.diameter", "strapons.diameter", "strapons.forward_length", "strapons.aft_length")
+    th, *dims = (ca.SX.sym(name) for name in ("theta3", "D", "d", "lf", "la"))
+    f = ca.Function("zone_boundary", [th, *dims], [zone_profile(th, *dims)])
+    # one call over all tilts (map broadcasts the four dimensions): the same
+    # operations as a call per tilt
     values = np.asarray(theta3, dtype=float).reshape(1, -1)
-    return [float(v) for v in np.asarray(f.map(values.shape[1])(values, p)).ravel()]
+    out = f.map(values.shape[1])(values, *(model.value(p, key) for key in keys))
+    return [float(v) for v in np.asarray(out).ravel()]
 
 
 def location(aux: dict, j: int, model=None) -> str:
