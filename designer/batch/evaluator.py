@@ -956,23 +956,33 @@ class BatchEvaluator:
             f = ca.Function("batch_jump", [x, t, p_in, mode, release, impulsive],
                             [self._project(xf)], {"cse": True})
         else:  # step
-            f0 = ca.SX.sym("f0", nr)
-            h = ca.SX.sym("h")
-            k1 = f0
-            k2 = self._f(x + h / 2 * k1, t + h / 2, p, mode, dynamic)
-            k3 = self._f(x + h / 2 * k2, t + h / 2, p, mode, dynamic)
-            k4 = self._f(x + h * k3, t + h, p, mode, dynamic)
-            x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            f1 = self._f(x1, t + h, p, mode, dynamic)
+            # the step calls the right-hand side and the observation as
+            # functions (each generated once in C) instead of inlining them
+            # 4 + seg_samples times: the same operations, and the generated
+            # source a fraction of the size (gcc took 51 s on the inlined
+            # 1.3 MB step of config-a-thruster-control)
+            rhs = ca.Function("batch_step_rhs", [x, t, p_in, mode, dynamic],
+                              [self._f(x, t, p, mode, dynamic)], {"cse": True})
+            observe = ca.Function("batch_step_observe", [x, t, p_in, mode, dynamic],
+                                  list(self._observe(x, t, p, mode, dynamic)), {"cse": True})
+            X, F0, P = ca.MX.sym("x", nr), ca.MX.sym("f0", nr), ca.MX.sym("p", len(m.paths))
+            T, H = ca.MX.sym("t"), ca.MX.sym("h")
+            MODE, DYNAMIC = ca.MX.sym("mode", m.modes.size), ca.MX.sym("dynamic")
+            k1 = F0
+            k2 = rhs(X + H / 2 * k1, T + H / 2, P, MODE, DYNAMIC)
+            k3 = rhs(X + H / 2 * k2, T + H / 2, P, MODE, DYNAMIC)
+            k4 = rhs(X + H * k3, T + H, P, MODE, DYNAMIC)
+            x1 = X + H / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            f1 = rhs(x1, T + H, P, MODE, DYNAMIC)
             cs, ds = [], []
             for i in range(seg_samples):
                 s = i / seg_samples
-                xs = x if i == 0 else _hermite(x, f0, x1, f1, h, s)
-                c, d = self._observe(xs, t + s * h, p, mode, dynamic)
+                xs = X if i == 0 else _hermite(X, F0, x1, f1, H, s)
+                c, d = observe(xs, T if i == 0 else T + s * H, P, MODE, DYNAMIC)
                 cs.append(c)
                 ds.append(d)
-            f = ca.Function("batch_step", [x, f0, t, h, p_in, mode, dynamic],
-                            [x1, f1, ca.horzcat(*cs), ca.horzcat(*ds)], {"cse": True})
+            f = ca.Function("batch_step", [X, F0, T, H, P, MODE, DYNAMIC],
+                            [x1, f1, ca.horzcat(*cs), ca.horzcat(*ds)])
         self._symbolic[key] = f
         return f
 
