@@ -24,11 +24,28 @@ MAX_FACTOR = 10.0
 
 
 def _combine(coefficients, stages):
-    out = 0
+    """``Σ c_i k_i`` over the nonzero coefficients, left to right."""
+    out = None
     for c, k in zip(coefficients, stages):
         if c != 0.0:
-            out = out + float(c) * k
-    return out
+            out = float(c) * k if out is None else out + float(c) * k
+    return 0 if out is None else out
+
+
+def _stage_function(rhs: ca.Function, mode, name: str, p):
+    """``f(t, x)``: the right-hand side at the step's parameters ``p`` and
+    ``mode`` (MX) as a call of one SX function, generated once in C and
+    called by every stage. A fixed ``mode`` (a DM) is substituted inside
+    that function, so its zeros still fold away."""
+    xs, ts = ca.SX.sym("x", rhs.size1_in(0)), ca.SX.sym("t")
+    ps = ca.SX.sym("p", rhs.size1_in(2))
+    options = {"cse": True}
+    if isinstance(mode, ca.DM):
+        stage = ca.Function(f"{name}_rhs", [xs, ts, ps], [rhs(xs, ts, ps, mode)], options)
+        return lambda tt, yy: stage(yy, tt, p)
+    ms = ca.SX.sym("mode", rhs.size1_in(3))
+    stage = ca.Function(f"{name}_rhs", [xs, ts, ps, ms], [rhs(xs, ts, ps, ms)], options)
+    return lambda tt, yy: stage(yy, tt, p, mode)
 
 
 def dop853_step(rhs: ca.Function, mode: np.ndarray | None, name: str = "dop853",
@@ -46,22 +63,24 @@ def dop853_step(rhs: ca.Function, mode: np.ndarray | None, name: str = "dop853",
     mode)`` when ``observe`` is given (the springs' deflections at the
     step's end, watched by :mod:`designer.native.driver`).
     """
+    # the step is an MX graph: the stages' sums are vector loops in the
+    # generated C and the right-hand side one function every stage calls
+    # (:func:`_stage_function`), not 16 inlined copies and their sums
+    # unrolled element by element (gcc took 13 s on the twelve-strap-on step)
     nx = rhs.size1_in(0)
-    x = ca.SX.sym("x", nx)
-    t = ca.SX.sym("t")
-    h = ca.SX.sym("h")
-    p = ca.SX.sym("p", rhs.size1_in(2))
-    tol = ca.SX.sym("tol")
+    x = ca.MX.sym("x", nx)
+    t = ca.MX.sym("t")
+    h = ca.MX.sym("h")
+    p = ca.MX.sym("p", rhs.size1_in(2))
+    tol = ca.MX.sym("tol")
     inputs, in_names = [x, t, h, p, tol], ["x", "t", "h", "p", "tol"]
     if mode is None:
-        mode = ca.SX.sym("mode", rhs.size1_in(3))
+        mode = ca.MX.sym("mode", rhs.size1_in(3))
         inputs.append(mode)
         in_names.append("mode")
     else:
         mode = ca.DM(mode)
-
-    def f(tt, yy):
-        return rhs(yy, tt, p, mode)
+    f = _stage_function(rhs, mode, name, p)
 
     n = DOP853.n_stages
     A, B, C = DOP853.A, DOP853.B, DOP853.C

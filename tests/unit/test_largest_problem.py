@@ -3,7 +3,8 @@ ring, the longest window and the finest output grid together.
 
 Measured on the 2-core test machine (warm compile cache): simulate 15 s,
 save 3 s, peak resident memory 0.9 GB; the first compile of the 12-strap-on
-model adds about 25 s. The docs (docs/problem-files.md, Limits) state these.
+model adds about 7 s (25 s before the DOP853 step called its right-hand
+side). The docs (docs/problem-files.md, Limits) state these.
 """
 
 from __future__ import annotations
