@@ -14,6 +14,8 @@ does not separate takes none.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from designer.criteria.history import refined_peaks
@@ -73,9 +75,24 @@ def load_window(traj, j: int) -> float | None:
     return float(event_time(traj.model, traj.p, ("release", j, None)))
 
 
-def body_peaks(traj, nodes: np.ndarray, j: int, start: float) -> dict:
+def _rows_at(traj) -> Callable[[float], np.ndarray]:
+    """``at(s)``: the rows (N+1, 9) at one time [s], each time evaluated
+    once (the bodies' and the force's and moment's refinements share
+    times: a symmetric ring's strap-ons peak together)."""
+    memo: dict[float, np.ndarray] = {}
+
+    def at(s: float) -> np.ndarray:
+        if s not in memo:
+            memo[s] = rows(traj, [s])[0]
+        return memo[s]
+    return at
+
+
+def body_peaks(traj, nodes: np.ndarray, j: int, start: float,
+               at: Callable[[float], np.ndarray] | None = None) -> dict:
     """Peak |F| [N] and |M| [N m] of body ``j`` over [start, end] with their
-    times [s], each refined between the nodes."""
+    times [s], each refined between the nodes (``at``: :func:`_rows_at`)."""
+    at = at or _rows_at(traj)
     t = nodes[nodes >= start]
     if len(t) == 0 or t[0] > start:
         t = np.concatenate([[start], t])
@@ -83,7 +100,7 @@ def body_peaks(traj, nodes: np.ndarray, j: int, start: float) -> dict:
     out: dict = {"load_from": float(start)}
     for name, cols in (("force", FORCE), ("moment", MOMENT)):
         series = np.linalg.norm(block[:, cols], axis=1)
-        fun = lambda s, cols=cols: float(np.linalg.norm(rows(traj, [s])[0, j, cols]))  # noqa: E731
+        fun = lambda s, cols=cols: float(np.linalg.norm(at(float(s))[j, cols]))  # noqa: E731
         if series.max() == 0.0:  # no load at all (q = 0, or zero coefficients)
             t_peak, peak = float(t[0]), 0.0
         else:
@@ -108,13 +125,14 @@ def summary(traj, nodes: np.ndarray) -> dict:
         starts taking its load (0 for the core, a strap-on's release).
     """
     aero = traj.model.aero
+    at = _rows_at(traj)
     out: dict = {"core": None, "strapons": {}}
     if aero.core is not None or aero.proximity is not None:
-        out["core"] = body_peaks(traj, nodes, 0, 0.0)
+        out["core"] = body_peaks(traj, nodes, 0, 0.0, at)
     for j in range(1, traj.model.n + 1):
         start = load_window(traj, j)
         has = aero.strapons is not None
-        out["strapons"][j] = body_peaks(traj, nodes, j, start) if has and start is not None else None
+        out["strapons"][j] = body_peaks(traj, nodes, j, start, at) if has and start is not None else None
         if out["strapons"][j] is not None and aero.proximity is not None and start is not None:
             out["strapons"][j]["proximity"] = proximity_ranges(traj, nodes, j, start)
     return out
